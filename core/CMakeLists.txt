@@ -15,6 +15,7 @@ add_library(loopbench_core STATIC
   src/sgd/lumped.cc
   src/treemap/backend.cc
   src/treemap/backend_solve.cc
+  src/treemap/backend_optimize.cc
   src/treemap/dense_reference.cc
   src/io/text_records.cc
   src/io/g2o.cc

@@ -59,6 +59,7 @@ void Treemap::EnsureVariable(int variable) {
   if (variable >= static_cast<int>(total_.size())) {
     total_.resize(variable + 1, 0);
     elim_node_.resize(variable + 1, -1);
+    marginalizable_.resize(variable + 1, 0);
   }
 }
 
@@ -271,6 +272,11 @@ void Treemap::ComputeLists(int node) {
     if (vc.second < total_[vc.first]) n.passed.push_back(vc);
   }
   n.stacked_variables = static_cast<int>(merged.size());
+  n.update_cost = options_.cost(n.stacked_variables);
+  n.worst_cost = n.update_cost;
+  if (!n.IsLeaf()) {
+    n.worst_cost += std::max(nodes_[n.child[0]].worst_cost, nodes_[n.child[1]].worst_cost);
+  }
   n.lists_valid = true;
 }
 
@@ -279,6 +285,7 @@ TreemapStats Treemap::stats() const {
   s.leaves = leaves_;
   s.qr_count = qr_count_;
   s.back_substitutions = back_substitutions_;
+  s.worst_case_cost = WorstCaseCost();
   std::vector<std::pair<int, int>> stack;
   if (root_ >= 0) stack.emplace_back(root_, 0);
   while (!stack.empty()) {
@@ -292,6 +299,14 @@ TreemapStats Treemap::stats() const {
     for (int c : nodes_[n].child) stack.emplace_back(c, depth + 1);
   }
   return s;
+}
+
+std::vector<int> Treemap::LeafIds() const {
+  std::vector<int> ids;
+  for (int id = 0; id < static_cast<int>(leaf_node_.size()); ++id) {
+    if (leaf_node_[id] >= 0) ids.push_back(id);
+  }
+  return ids;
 }
 
 bool Treemap::HasLeaf(int id) const { return LeafNode(id) >= 0; }

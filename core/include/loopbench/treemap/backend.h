@@ -18,16 +18,19 @@
 //   be eliminated lower down, off the leaf's path). Bookkeeping (which node eliminates what) is refreshed
 //   after every change and costs no floating point; QRs run only in Update().
 //
-// Differences from the original: everything is double (no packed float R, §4), leaves are removable,
-// and new leaves go where Options::insertion says (no HTP optimiser yet).
+// * Optimize() is the hierarchical tree partitioning optimiser (§1.8): Kernighan-Lin runs of subtree moves
+//   that lower the worst leaf-to-root path cost under a cubic QR-time model (TreemapCostModel).
+// * JoinSubtree() collapses integrable leaves into one fixed leaf and drops for good the marginalisable
+//   variables nobody else uses (§1.9); SparsifyOut() gives every leaf of a variable its own private copy
+//   and drops the copies (§1.10). The optimiser offers the variables eliminated at nodes it has finished
+//   with to Options::sparsification, the driver's hook.
 //
-// TODO(treemap): the HTP / Kernighan-Lin optimiser (§1.8; Insert() and Detach() are the subtree-move
-// primitives it needs, and lists/factor validity are separate flags so tentative moves can skip QRs),
-// leaf joining with permanent marginalisation of CAN_BE_MARGINALIZED_OUT variables (§1.9), and the
-// sparsification hook (§1.10).
+// Differences from the original: everything is double (no packed float R, §4) and leaves are removable.
 
 #include <Eigen/Core>
+#include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <utility>
 #include <vector>
@@ -42,6 +45,19 @@ struct TreemapLeaf {
   Eigen::VectorXd b;
 };
 
+class Treemap;
+
+// Modelled seconds for one node QR over n stacked variables, c(n) = c0 + c1 n + c2 n^2 + c3 n^3
+// (treemap.md §1.3). The defaults are a fit to this project's development machine (AMD EPYC, Eigen
+// Householder QR, Release), produced by FitTreemapCostModel(MeasureQrTimes(...)); see
+// results/treemap_building/cost_model.json. Deterministic: the optimiser's decisions depend only on these
+// numbers, never on a clock.
+struct TreemapCostModel {
+  double c0 = 1.5e-6, c1 = 1.2e-6, c2 = 4.5e-8, c3 = 1.8e-9;  // TODO(treemap): replace by our own fit
+  double bookkeeping = 3.8e-6;  // modelled seconds per node list recomputation (the original's figure)
+  double operator()(int n) const { return c0 + n * (c1 + n * (c2 + n * c3)); }
+};
+
 struct TreemapOptions {
   enum class Insertion {
     // Descend from the root into the child with fewer leaves and pair the new leaf with the leaf reached:
@@ -52,6 +68,17 @@ struct TreemapOptions {
     kNewRoot,
   };
   Insertion insertion = Insertion::kBalanced;
+  // Run Optimize() after every AddLeaf().
+  bool optimize = false;
+  TreemapCostModel cost;
+  // Optimize(): non-improving moves allowed in one Kernighan-Lin run before it gives up (§1.8).
+  int max_unsuccessful_moves = 3;
+  // Optimize(): keep running KL runs while the modelled cost spent in this call stays below
+  // budget_factor x the root's worst-case cost (§1.8, optimizeFullRuns).
+  double budget_factor = 2.0;
+  // Called at the end of Optimize() with the variables eliminated at the nodes the optimiser finished
+  // with in that call (IS_OPTIMIZED, §1.10); the driver may call SparsifyOut() on some of them.
+  std::function<void(Treemap&, const std::vector<int>& candidates)> sparsification;
 };
 
 struct TreemapStats {
@@ -62,6 +89,13 @@ struct TreemapStats {
   int largest_passed = 0;               // most variables passed up by one node (the "k" of the complexity)
   std::int64_t qr_count = 0;            // node QRs since construction (deterministic work counter)
   std::int64_t back_substitutions = 0;  // nodes visited by Estimate() since construction
+  double worst_case_cost = 0.0;         // modelled seconds of the root's worst leaf-to-root path (§1.3)
+  std::int64_t kl_runs = 0;             // Optimize(): Kernighan-Lin runs since construction
+  std::int64_t moves = 0;               // subtree moves kept
+  std::int64_t joins = 0;               // JoinSubtree() calls (including the optimiser's)
+  std::int64_t marginalized = 0;        // variables dropped for good by joins
+  std::int64_t sparsified = 0;          // variables split and dropped by SparsifyOut()
+  std::size_t memory_bytes = 0;         // matrices, lists and node records held by the tree
 };
 
 class Treemap {
@@ -74,6 +108,23 @@ class Treemap {
   // unknown id, std::invalid_argument on a malformed leaf.
   void UpdateLeaf(int id, TreemapLeaf leaf);
   void RemoveLeaf(int id);
+
+  // A variable that a join may drop for good once no leaf outside the joined subtree uses it (an old
+  // pose; CAN_BE_MARGINALIZED_OUT, §1.2). Permanent.
+  void SetMarginalizable(int variable);
+  // Whether a leaf may be joined (CAN_BE_INTEGRATED; the driver clears it inside its relinearisation
+  // window). New leaves are integrable.
+  void SetIntegrable(int leaf_id, bool integrable);
+  // Collapses every leaf below `node` into one new integrable leaf (all must be integrable; throws
+  // std::invalid_argument otherwise) and drops the marginalisable variables no other leaf uses. Returns
+  // the new leaf's id; the old ids are gone. The dropped variables' estimates become NaN.
+  int JoinSubtree(int node);
+  // Splits each variable into one private copy per leaf using it and marginalises every copy inside its
+  // leaf (information between the leaves through that variable is lost, §1.10). All those leaves must be
+  // integrable (throws std::invalid_argument otherwise). The variables' estimates become NaN.
+  void SparsifyOut(const std::vector<int>& variables);
+  // Kernighan-Lin runs within the budget (§1.8). Never raises the root's worst-case cost.
+  void Optimize();
 
   // The lazy upward pass: QRs every dirty node, children first.
   void Update();
@@ -101,6 +152,9 @@ class Treemap {
   std::pair<int, int> Children(int node) const;
   int EliminationNode(int variable) const;  // -1 for a variable no leaf uses
   int Depth(int node) const;
+  std::vector<int> LeafIds() const;  // live leaves in increasing id order
+  // Modelled worst-case update cost of a node's subtree (§1.3); of the root when node < 0.
+  double WorstCaseCost(int node = -1) const;
 
  private:
   struct Node {
@@ -108,12 +162,15 @@ class Treemap {
     int child[2] = {-1, -1};
     int leaf_id = -1;  // >= 0 for a leaf
     int leaf_count = 0;
+    bool integrable = true;     // leaves: CAN_BE_INTEGRATED
     bool lists_valid = false;   // eliminated / passed (bookkeeping, §1.3)
     bool factor_valid = false;  // conditional / marginal (QR, §1.4)
     TreemapLeaf leaf;
     std::vector<int> eliminated;              // column order
     std::vector<std::pair<int, int>> passed;  // (variable, leaf count in this subtree), sorted by id
     int stacked_variables = 0;
+    double update_cost = 0.0;      // c(stacked_variables)
+    double worst_cost = 0.0;       // update_cost + max over the children's worst_cost (§1.3)
     Eigen::MatrixXd conditional;  // [R_ee R_ep | d_e], eliminated.size() rows when full rank
     Eigen::MatrixXd marginal;     // [R_pp | d_p] over the passed variables in sorted order
     double scale = 0.0;           // norm of the stacked block, for the rank test
@@ -142,6 +199,7 @@ class Treemap {
   std::vector<int> leaf_node_;  // leaf id -> node index, -1 once removed
   std::vector<int> total_;      // variable -> number of leaves using it
   std::vector<int> elim_node_;  // variable -> node that eliminates it
+  std::vector<char> marginalizable_;  // variable -> may be dropped by a join
   std::vector<char> mark_;      // per-node scratch, all zero between calls
   std::int64_t qr_count_ = 0;
   std::int64_t back_substitutions_ = 0;
