@@ -309,6 +309,25 @@ std::vector<int> Treemap::LeafIds() const {
   return ids;
 }
 
+// The users of a variable all lie below its elimination node, in the subtrees that pass it up.
+std::vector<int> Treemap::LeavesUsing(int variable) const {
+  std::vector<int> ids, stack;
+  if (UseCount(variable) > 0) stack.push_back(elim_node_[variable]);
+  while (!stack.empty()) {
+    const Node& n = nodes_[stack.back()];
+    stack.pop_back();
+    if (n.IsLeaf()) {
+      ids.push_back(n.leaf_id);
+      continue;
+    }
+    for (int c : n.child) {
+      if (PassedCount(nodes_[c].passed, variable) > 0) stack.push_back(c);
+    }
+  }
+  std::sort(ids.begin(), ids.end());
+  return ids;
+}
+
 bool Treemap::HasLeaf(int id) const { return LeafNode(id) >= 0; }
 
 const TreemapLeaf& Treemap::leaf(int id) const {

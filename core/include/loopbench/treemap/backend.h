@@ -153,6 +153,7 @@ class Treemap {
   int EliminationNode(int variable) const;  // -1 for a variable no leaf uses
   int Depth(int node) const;
   std::vector<int> LeafIds() const;  // live leaves in increasing id order
+  std::vector<int> LeavesUsing(int variable) const;  // leaf ids, increasing; empty for an unknown id
   // Modelled worst-case update cost of a node's subtree (§1.3); of the root when node < 0.
   double WorstCaseCost(int node = -1) const;
 
