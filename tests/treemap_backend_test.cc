@@ -245,7 +245,10 @@ TEST(TreemapBackend, UpdateRecomputesOnlyTheInvalidatedPaths) {
   const int n = 40;
   RandomProblem problem(n, 7);
   std::mt19937_64& rng = problem.rng();
-  Treemap t;
+  TreemapOptions options;  // a fixed tree: no optimiser moving leaves between the counts
+  options.insertion = Insertion::kBalanced;
+  options.optimize = false;
+  Treemap t(options);
   std::vector<int> measurements;
   for (int v = 0; v < n; ++v) t.AddLeaf(problem.Prior(v));
   for (int i = 0; i < 80; ++i) measurements.push_back(t.AddLeaf(problem.Measurement()));

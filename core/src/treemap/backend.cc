@@ -81,7 +81,7 @@ void Treemap::Insert(int leaf_node) {
     root_ = leaf_node;
     return;
   }
-  int sibling = root_;
+  int sibling = root_;  // kNewRoot and kOptimal (PlaceNewLeaf moves it later)
   if (options_.insertion == TreemapOptions::Insertion::kBalanced) {
     while (!nodes_[sibling].IsLeaf()) {
       const Node& s = nodes_[sibling];
@@ -186,6 +186,8 @@ int Treemap::AddLeaf(TreemapLeaf leaf) {
   ChangeVariables(node, {}, variables);
   ++leaves_;
   RefreshLists();
+  if (options_.insertion == TreemapOptions::Insertion::kOptimal) PlaceNewLeaf(node);
+  if (options_.optimize) Optimize();
   return id;
 }
 
@@ -278,6 +280,9 @@ void Treemap::ComputeLists(int node) {
     n.worst_cost += std::max(nodes_[n.child[0]].worst_cost, nodes_[n.child[1]].worst_cost);
   }
   n.lists_valid = true;
+  ++list_updates_;
+  if (recording_) touched_.push_back(node);
+  if (!evaluating_) Enqueue(node);
 }
 
 TreemapStats Treemap::stats() const {
@@ -286,6 +291,13 @@ TreemapStats Treemap::stats() const {
   s.qr_count = qr_count_;
   s.back_substitutions = back_substitutions_;
   s.worst_case_cost = WorstCaseCost();
+  s.kl_runs = kl_runs_;
+  s.moves = moves_;
+  s.joins = joins_;
+  s.marginalized = marginalized_;
+  s.sparsified = sparsified_;
+  s.memory_bytes = sizeof(Treemap) + (sizeof(int) * 2 + 1) * total_.size() + sizeof(int) * leaf_node_.size() +
+                   sizeof(Node) * free_nodes_.size();
   std::vector<std::pair<int, int>> stack;
   if (root_ >= 0) stack.emplace_back(root_, 0);
   while (!stack.empty()) {
@@ -295,6 +307,12 @@ TreemapStats Treemap::stats() const {
     s.height = std::max(s.height, depth);
     s.largest_node = std::max(s.largest_node, nodes_[n].stacked_variables);
     s.largest_passed = std::max(s.largest_passed, static_cast<int>(nodes_[n].passed.size()));
+    const Node& node = nodes_[n];
+    s.memory_bytes += sizeof(Node) +
+                      sizeof(double) * static_cast<std::size_t>(node.conditional.size() + node.marginal.size() +
+                                                                node.leaf.a.size() + node.leaf.b.size()) +
+                      sizeof(int) * (node.leaf.variables.size() + node.eliminated.size()) +
+                      sizeof(std::pair<int, int>) * node.passed.size();
     if (nodes_[n].IsLeaf()) continue;
     for (int c : nodes_[n].child) stack.emplace_back(c, depth + 1);
   }

@@ -1,12 +1,71 @@
-// The structural half of the treemap backend: the HTP optimiser (treemap.md §1.8), joining with
+// The structural half of the treemap backend: the HTP optimiser (treemap.md §1.7, §1.8), joining with
 // permanent marginalisation (§1.9) and sparsification (§1.10).
+//
+// Moves are evaluated for real: MoveSubtree() relinks the tree and clears only the bookkeeping flags of the
+// two changed paths, RefreshLists() recomputes those lists and costs (no floating point), UndoMove()
+// restores the exact structure, child order included, so every cached factor stays valid. A KL run that
+// keeps moves invalidates the factors of exactly the nodes whose lists were recomputed while it kept them.
+//
+// Candidate moves, our choice where the original's recursiveOptimalDescend prunes with cost bounds: the
+// subtree s ranges over the nodes on lca's worst path (two or more levels below lca) and their siblings;
+// the destination d over a greedy descent of the other side, always into the child sharing more of s's
+// passed variables. That keeps a move's search at O(height^2) evaluations.
 
+#include <Eigen/QR>
+#include <algorithm>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
 #include "loopbench/treemap/backend.h"
 
 namespace loopbench {
+namespace {
+
+// Improvements below this (modelled seconds) are noise (the original's eps / 2, §1.8).
+constexpr double kEpsilon = 0.5e-9;
+
+int SharedCount(const std::vector<std::pair<int, int>>& a, const std::vector<std::pair<int, int>>& b) {
+  int shared = 0;
+  for (size_t i = 0, j = 0; i < a.size() && j < b.size();) {
+    if (a[i].first < b[j].first) {
+      ++i;
+    } else if (b[j].first < a[i].first) {
+      ++j;
+    } else {
+      ++shared, ++i, ++j;
+    }
+  }
+  return shared;
+}
+
+// Rows [a | b] over `columns` with the first `drop` columns marginalised out: the rows of Q^T [a | b] that
+// are orthogonal to the dropped columns' range (rank-revealing, so an undetermined dropped variable takes
+// no information with it), compressed to a triangle.
+TreemapLeaf Marginalize(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, const std::vector<int>& columns,
+                        int drop) {
+  const Eigen::Index keep_cols = static_cast<Eigen::Index>(columns.size()) - drop;
+  Eigen::MatrixXd rest(a.rows(), keep_cols + 1);
+  rest << a.rightCols(keep_cols), b;
+  if (drop > 0 && a.rows() > 0) {
+    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a.leftCols(drop));
+    const Eigen::Index rank = qr.rank();
+    rest = (qr.householderQ().transpose() * rest).bottomRows(a.rows() - rank).eval();
+  }
+  const Eigen::Index kept = std::min<Eigen::Index>(rest.rows(), keep_cols + 1);
+  Eigen::MatrixXd r = Eigen::MatrixXd::Zero(kept, keep_cols + 1);
+  if (kept > 0) {
+    const Eigen::HouseholderQR<Eigen::MatrixXd> qr(rest);
+    r = qr.matrixQR().topRows(kept).triangularView<Eigen::Upper>();
+  }
+  TreemapLeaf leaf;
+  leaf.variables.assign(columns.begin() + drop, columns.end());
+  leaf.a = r.leftCols(keep_cols);
+  leaf.b = r.col(keep_cols);
+  return leaf;
+}
+
+}  // namespace
 
 void Treemap::SetMarginalizable(int variable) {
   if (variable < 0) throw std::invalid_argument("treemap: negative variable id");
@@ -20,17 +79,376 @@ void Treemap::SetIntegrable(int leaf_id, bool integrable) {
   nodes_[node].integrable = integrable;
 }
 
-int Treemap::JoinSubtree(int /*node*/) { throw std::logic_error("treemap: JoinSubtree not implemented yet"); }
-
-void Treemap::SparsifyOut(const std::vector<int>& /*variables*/) {
-  throw std::logic_error("treemap: SparsifyOut not implemented yet");
-}
-
-void Treemap::Optimize() {}
-
 double Treemap::WorstCaseCost(int node) const {
   if (node < 0) node = root_;
   return node < 0 ? 0.0 : nodes_.at(node).worst_cost;
+}
+
+void Treemap::Enqueue(int node) {
+  Node& n = nodes_[node];
+  if (n.IsLeaf() || n.queued) return;
+  n.queued = true;
+  queue_.push_back(node);
+}
+
+// Clears the bookkeeping flag of `node` and its ancestors (the factors are left alone).
+void Treemap::InvalidateLists(int node) {
+  for (int p = node; p >= 0; p = nodes_[p].parent) {
+    if (!nodes_[p].lists_valid && p != node) break;
+    nodes_[p].lists_valid = false;
+  }
+}
+
+void Treemap::Link(int parent, int side, int child) {
+  nodes_[child].parent = parent;
+  if (parent < 0) {
+    root_ = child;
+  } else {
+    nodes_[parent].child[side] = child;
+  }
+}
+
+void Treemap::AddLeafCount(int from, int delta) {
+  for (int g = from; g >= 0; g = nodes_[g].parent) nodes_[g].leaf_count += delta;
+}
+
+// Takes s out with its parent p (s's sibling takes p's place) and re-inserts p above d: p's children
+// become (d, s).
+Treemap::Move Treemap::MoveSubtree(int s, int d) {
+  Move m;
+  m.s = s;
+  m.p = nodes_[s].parent;
+  const Node& p = nodes_[m.p];
+  m.side_s = p.child[0] == s ? 0 : 1;
+  m.sib = p.child[1 - m.side_s];
+  m.grand = p.parent;
+  m.side_p = m.grand >= 0 && nodes_[m.grand].child[1] == m.p ? 1 : 0;
+  const int count = nodes_[s].leaf_count;
+  Link(m.grand, m.side_p, m.sib);
+  AddLeafCount(m.grand, -count);
+  if (m.grand >= 0) InvalidateLists(m.grand);
+  const int dg = nodes_[d].parent;
+  const int side_d = dg >= 0 && nodes_[dg].child[1] == d ? 1 : 0;
+  Link(dg, side_d, m.p);
+  Link(m.p, 0, d);
+  Link(m.p, 1, s);
+  nodes_[m.p].leaf_count = nodes_[d].leaf_count + count;
+  AddLeafCount(dg, count);
+  InvalidateLists(m.p);
+  return m;
+}
+
+void Treemap::UndoMove(const Move& m) {
+  const int p = m.p;
+  const int d = nodes_[p].child[0] == m.s ? nodes_[p].child[1] : nodes_[p].child[0];
+  const int dg = nodes_[p].parent;
+  const int side_p_now = dg >= 0 && nodes_[dg].child[1] == p ? 1 : 0;
+  const int count = nodes_[m.s].leaf_count;
+  Link(dg, side_p_now, d);
+  AddLeafCount(dg, -count);
+  if (dg >= 0) InvalidateLists(dg);
+  Link(m.grand, m.side_p, p);
+  Link(p, m.side_s, m.s);
+  Link(p, 1 - m.side_s, m.sib);
+  nodes_[p].leaf_count = nodes_[m.sib].leaf_count + count;
+  AddLeafCount(m.grand, count);
+  InvalidateLists(p);
+}
+
+// The worst-case cost of `lca` if s moved above d (the tree is left as it was).
+double Treemap::TryMove(int s, int d, int lca) {
+  const Move m = MoveSubtree(s, d);
+  RefreshLists();
+  const double cost = nodes_[lca].worst_cost;
+  UndoMove(m);
+  RefreshLists();
+  return cost;
+}
+
+// The best move inside lca's subtree (§1.8); false when there is no candidate at all.
+bool Treemap::BestMove(int lca, int* best_s, int* best_d, double* best_cost) {
+  std::vector<int> subtrees;
+  // lca's worst path: descend into the child with the larger worst-case cost.
+  for (int n = lca, depth = 0; !nodes_[n].IsLeaf(); ++depth) {
+    const Node& node = nodes_[n];
+    const int worse = nodes_[node.child[0]].worst_cost >= nodes_[node.child[1]].worst_cost ? 0 : 1;
+    if (depth >= 1) {
+      subtrees.push_back(node.child[worse]);
+      subtrees.push_back(node.child[1 - worse]);
+    }
+    n = node.child[worse];
+  }
+  bool found = false;
+  *best_cost = std::numeric_limits<double>::infinity();
+  for (int s : subtrees) {
+    if (nodes_[s].locked || nodes_[s].passed.empty()) continue;
+    // The side of lca that s is on; destinations come from the other side.
+    int top = s;
+    while (nodes_[top].parent != lca) top = nodes_[top].parent;
+    const Node& l = nodes_[lca];
+    for (int d = l.child[0] == top ? l.child[1] : l.child[0]; d >= 0;) {
+      if (SharedCount(nodes_[d].passed, nodes_[s].passed) == 0) break;
+      if (!nodes_[d].locked) {
+        const double cost = TryMove(s, d, lca);
+        if (cost < *best_cost) {
+          *best_cost = cost, *best_s = s, *best_d = d;
+          found = true;
+        }
+      }
+      if (nodes_[d].IsLeaf()) break;
+      const Node& dn = nodes_[d];
+      const int a = SharedCount(nodes_[dn.child[0]].passed, nodes_[s].passed);
+      const int b = SharedCount(nodes_[dn.child[1]].passed, nodes_[s].passed);
+      d = dn.child[a >= b ? 0 : 1];
+    }
+  }
+  return found;
+}
+
+// §1.7: the leaf was put under a new root; move it above the best node of the old tree.
+void Treemap::PlaceNewLeaf(int leaf) {
+  const int parent = nodes_[leaf].parent;
+  if (parent < 0 || parent != root_) return;
+  const int old_root = nodes_[parent].child[0] == leaf ? nodes_[parent].child[1] : nodes_[parent].child[0];
+  evaluating_ = true;
+  double best = nodes_[root_].worst_cost;
+  int best_d = -1;
+  for (int d = old_root; d >= 0;) {
+    if (SharedCount(nodes_[d].passed, nodes_[leaf].passed) == 0) break;
+    if (d != old_root) {
+      const Move m = MoveSubtree(leaf, d);
+      RefreshLists();
+      const double cost = nodes_[root_].worst_cost;
+      UndoMove(m);
+      RefreshLists();
+      if (cost < best - kEpsilon) best = cost, best_d = d;
+    }
+    if (nodes_[d].IsLeaf()) break;
+    const Node& dn = nodes_[d];
+    const int a = SharedCount(nodes_[dn.child[0]].passed, nodes_[leaf].passed);
+    const int b = SharedCount(nodes_[dn.child[1]].passed, nodes_[leaf].passed);
+    d = dn.child[a >= b ? 0 : 1];
+  }
+  evaluating_ = false;
+  if (best_d < 0) return;
+  const Move m = MoveSubtree(leaf, best_d);
+  Invalidate(m.p);
+  if (m.grand >= 0) Invalidate(m.grand);
+  RefreshLists();
+}
+
+// One Kernighan-Lin run (§1.8): greedily apply the best move even when it does not improve, up to
+// max_unsuccessful_moves of those; keep the sequence as soon as lca's worst-case cost drops, else undo it.
+bool Treemap::KlRun(int lca) {
+  ++kl_runs_;
+  const double start = nodes_[lca].worst_cost;
+  std::vector<Move> kept;
+  std::vector<int> touched;
+  bool improved = false;
+  evaluating_ = true;
+  for (int unsuccessful = 0;;) {
+    int s = -1, d = -1;
+    double cost = 0.0;
+    if (!BestMove(lca, &s, &d, &cost)) break;
+    recording_ = true;
+    touched_.clear();
+    kept.push_back(MoveSubtree(s, d));
+    RefreshLists();
+    recording_ = false;
+    touched.insert(touched.end(), touched_.begin(), touched_.end());
+    nodes_[s].locked = true;
+    if (nodes_[lca].worst_cost < start - kEpsilon) {
+      improved = true;
+      break;
+    }
+    if (++unsuccessful > options_.max_unsuccessful_moves) break;
+  }
+  for (const Move& m : kept) nodes_[m.s].locked = false;
+  if (!improved) {
+    for (auto it = kept.rbegin(); it != kept.rend(); ++it) UndoMove(*it);
+    RefreshLists();
+    evaluating_ = false;
+    return false;
+  }
+  evaluating_ = false;
+  for (int n : touched) Invalidate(n);
+  RefreshLists();
+  moves_ += static_cast<std::int64_t>(kept.size());
+  return true;
+}
+
+// The join the optimiser makes by itself: two integrable sibling leaves that share a marginalisable
+// variable nobody else uses (an old pose between its two odometry leaves). It always lowers the cost: the
+// joined leaf stacks fewer variables than their parent did and passes up the same ones.
+bool Treemap::TryJoin(int node) {
+  const Node& n = nodes_[node];
+  if (n.IsLeaf()) return false;
+  int larger = 0;
+  for (int c : n.child) {
+    if (!nodes_[c].IsLeaf() || !nodes_[c].integrable) return false;
+    larger = std::max(larger, static_cast<int>(nodes_[c].leaf.variables.size()));
+  }
+  int dropped = 0;
+  for (int v : n.eliminated) dropped += marginalizable_[v];
+  if (dropped == 0 || n.stacked_variables - dropped > std::max(larger, options_.max_join_variables)) {
+    return false;
+  }
+  JoinSubtree(node);
+  return true;
+}
+
+void Treemap::Optimize() {
+  const std::int64_t start = list_updates_;
+  const double budget = options_.budget_factor * WorstCaseCost();
+  std::vector<int> finished;
+  while (!queue_.empty() &&
+         static_cast<double>(list_updates_ - start) * options_.cost.bookkeeping < budget) {
+    const int n = queue_.front();
+    queue_.pop_front();
+    if (!nodes_[n].queued) continue;  // freed, or reused and queued again
+    nodes_[n].queued = false;
+    if (KlRun(n)) {
+      Enqueue(n);
+    } else if (!TryJoin(n)) {
+      for (int v : nodes_[n].eliminated) finished.push_back(v);
+    }
+  }
+  if (options_.sparsification && !finished.empty()) options_.sparsification(*this, finished);
+}
+
+// Frees every node of node's subtree and puts a new leaf in its place.
+int Treemap::ReplaceByLeaf(int node, TreemapLeaf leaf) {
+  const int parent = nodes_[node].parent;
+  const int side = parent >= 0 && nodes_[parent].child[1] == node ? 1 : 0;
+  const int removed_leaves = nodes_[node].leaf_count;
+  std::vector<int> stack = {node};
+  while (!stack.empty()) {
+    const int n = stack.back();
+    stack.pop_back();
+    if (nodes_[n].IsLeaf()) {
+      leaf_node_[nodes_[n].leaf_id] = -1;
+    } else {
+      stack.insert(stack.end(), nodes_[n].child, nodes_[n].child + 2);
+    }
+    FreeNode(n);
+  }
+  const int fresh = NewNode();
+  const int id = static_cast<int>(leaf_node_.size());
+  leaf_node_.push_back(fresh);
+  nodes_[fresh].leaf_id = id;
+  nodes_[fresh].leaf = std::move(leaf);
+  nodes_[fresh].leaf_count = 1;
+  Link(parent, side, fresh);
+  AddLeafCount(parent, 1 - removed_leaves);
+  leaves_ += 1 - removed_leaves;
+  Invalidate(fresh);
+  RefreshLists();
+  return id;
+}
+
+int Treemap::JoinSubtree(int node) {
+  if (node < 0 || node >= static_cast<int>(nodes_.size()) || nodes_[node].leaf_count == 0) {
+    throw std::invalid_argument("treemap: JoinSubtree of a node that does not exist");
+  }
+  std::vector<int> leaves, stack = {node};
+  while (!stack.empty()) {
+    const int n = stack.back();
+    stack.pop_back();
+    if (nodes_[n].IsLeaf()) {
+      if (!nodes_[n].integrable) {
+        throw std::invalid_argument("treemap: leaf " + std::to_string(nodes_[n].leaf_id) + " cannot be joined");
+      }
+      leaves.push_back(n);
+    } else {
+      stack.insert(stack.end(), nodes_[n].child, nodes_[n].child + 2);
+    }
+  }
+  // Columns: the variables to drop (marginalisable, no user outside), then the rest in first appearance.
+  std::vector<int> order;
+  std::vector<std::pair<int, int>> inside;  // (variable, users inside), sorted
+  Eigen::Index rows = 0;
+  for (int n : leaves) {
+    rows += nodes_[n].leaf.a.rows();
+    for (int v : nodes_[n].leaf.variables) {
+      auto it = std::lower_bound(inside.begin(), inside.end(), std::make_pair(v, 0));
+      if (it != inside.end() && it->first == v) {
+        ++it->second;
+      } else {
+        inside.insert(it, {v, 1});
+        order.push_back(v);
+      }
+    }
+  }
+  auto users_inside = [&](int v) { return std::lower_bound(inside.begin(), inside.end(), std::make_pair(v, 0))->second; };
+  auto dropped = [&](int v) { return marginalizable_[v] && users_inside(v) == total_[v]; };
+  std::stable_partition(order.begin(), order.end(), dropped);
+  const int drop = static_cast<int>(std::count_if(order.begin(), order.end(), dropped));
+  std::vector<int> column(total_.size(), -1);
+  for (size_t j = 0; j < order.size(); ++j) column[order[j]] = static_cast<int>(j);
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(rows, static_cast<Eigen::Index>(order.size()));
+  Eigen::VectorXd b(rows);
+  Eigen::Index row = 0;
+  for (int n : leaves) {
+    const TreemapLeaf& leaf = nodes_[n].leaf;
+    for (size_t j = 0; j < leaf.variables.size(); ++j) {
+      a.block(row, column[leaf.variables[j]], leaf.a.rows(), 1) = leaf.a.col(static_cast<Eigen::Index>(j));
+    }
+    b.segment(row, leaf.b.size()) = leaf.b;
+    row += leaf.a.rows();
+  }
+  TreemapLeaf joined = Marginalize(a, b, order, drop);
+  for (const auto& [v, users] : inside) {
+    if (dropped(v)) {
+      total_[v] = 0;
+      elim_node_[v] = -1;
+    } else {
+      total_[v] -= users - 1;
+    }
+  }
+  ++joins_;
+  marginalized_ += drop;
+  return ReplaceByLeaf(node, std::move(joined));
+}
+
+void Treemap::SparsifyOut(const std::vector<int>& variables) {
+  std::vector<int> split = variables;
+  std::sort(split.begin(), split.end());
+  split.erase(std::unique(split.begin(), split.end()), split.end());
+  std::vector<int> leaf_ids;
+  for (int v : split) {
+    if (UseCount(v) == 0) throw std::invalid_argument("treemap: SparsifyOut of unused variable " + std::to_string(v));
+    for (int id : LeavesUsing(v)) leaf_ids.push_back(id);
+  }
+  std::sort(leaf_ids.begin(), leaf_ids.end());
+  leaf_ids.erase(std::unique(leaf_ids.begin(), leaf_ids.end()), leaf_ids.end());
+  for (int id : leaf_ids) {
+    if (!nodes_[leaf_node_[id]].integrable) {
+      throw std::invalid_argument("treemap: leaf " + std::to_string(id) + " cannot be sparsified");
+    }
+  }
+  auto is_split = [&](int v) { return std::binary_search(split.begin(), split.end(), v); };
+  for (int id : leaf_ids) {
+    const int node = leaf_node_[id];
+    const TreemapLeaf& leaf = nodes_[node].leaf;
+    std::vector<Eigen::Index> perm(leaf.variables.size());
+    for (size_t j = 0; j < perm.size(); ++j) perm[j] = static_cast<Eigen::Index>(j);
+    std::stable_partition(perm.begin(), perm.end(), [&](Eigen::Index j) { return is_split(leaf.variables[j]); });
+    std::vector<int> columns;
+    Eigen::MatrixXd a(leaf.a.rows(), leaf.a.cols());
+    for (size_t j = 0; j < perm.size(); ++j) {
+      columns.push_back(leaf.variables[perm[j]]);
+      a.col(static_cast<Eigen::Index>(j)) = leaf.a.col(perm[j]);
+    }
+    const int drop = static_cast<int>(std::count_if(columns.begin(), columns.end(), is_split));
+    nodes_[node].leaf = Marginalize(a, leaf.b, columns, drop);
+    Invalidate(node);
+  }
+  for (int v : split) {
+    total_[v] = 0;
+    elim_node_[v] = -1;
+  }
+  sparsified_ += static_cast<std::int64_t>(split.size());
+  RefreshLists();
 }
 
 }  // namespace loopbench

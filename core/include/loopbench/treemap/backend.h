@@ -30,6 +30,7 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <map>
 #include <utility>
@@ -66,16 +67,24 @@ struct TreemapOptions {
     // A new root over the old root and the new leaf (treemap.md §1.7 step 1, before the optimiser moves
     // it): a chain of height = leaves - 1.
     kNewRoot,
+    // kNewRoot, then the leaf moved above the node, among those sharing a variable with it, that gives the
+    // lowest worst-case cost (§1.7; a greedy descent into the child sharing more variables).
+    kOptimal,
   };
-  Insertion insertion = Insertion::kBalanced;
+  Insertion insertion = Insertion::kOptimal;
   // Run Optimize() after every AddLeaf().
-  bool optimize = false;
+  bool optimize = true;
   TreemapCostModel cost;
   // Optimize(): non-improving moves allowed in one Kernighan-Lin run before it gives up (§1.8).
   int max_unsuccessful_moves = 3;
   // Optimize(): keep running KL runs while the modelled cost spent in this call stays below
   // budget_factor x the root's worst-case cost (§1.8, optimizeFullRuns).
   double budget_factor = 2.0;
+  // The optimiser joins two integrable sibling leaves that share a marginalisable variable nobody else
+  // uses only when the joined leaf stacks at most max(this, the larger of the two) variables: a join
+  // always lowers the cost model locally, so without a bound consecutive steps would snowball into one
+  // leaf holding every landmark (our rule; the original weighs joins inside its move search, §1.8-§1.9).
+  int max_join_variables = 20;
   // Called at the end of Optimize() with the variables eliminated at the nodes the optimiser finished
   // with in that call (IS_OPTIMIZED, §1.10); the driver may call SparsifyOut() on some of them.
   std::function<void(Treemap&, const std::vector<int>& candidates)> sparsification;
@@ -164,6 +173,8 @@ class Treemap {
     int leaf_id = -1;  // >= 0 for a leaf
     int leaf_count = 0;
     bool integrable = true;     // leaves: CAN_BE_INTEGRATED
+    bool queued = false;        // waiting in the optimiser's FIFO (IS_OPTIMIZED clear, §1.8)
+    bool locked = false;        // moved in the current KL run (CAN_BE_MOVED clear)
     bool lists_valid = false;   // eliminated / passed (bookkeeping, §1.3)
     bool factor_valid = false;  // conditional / marginal (QR, §1.4)
     TreemapLeaf leaf;
@@ -178,6 +189,11 @@ class Treemap {
     bool IsLeaf() const { return leaf_id >= 0; }
   };
 
+  // A subtree move (§1.8): s and its parent p left (grand, side_p), p was re-inserted above another node.
+  struct Move {
+    int s, p, sib, side_s, grand, side_p;
+  };
+
   int NewNode();
   void FreeNode(int node);
   void Insert(int leaf_node);
@@ -189,6 +205,18 @@ class Treemap {
   void RefreshLists();
   void ComputeLists(int node);
   void Factorize(int node);
+  void InvalidateLists(int node);
+  Move MoveSubtree(int s, int d);
+  void UndoMove(const Move& m);
+  void Link(int parent, int side, int child);
+  void AddLeafCount(int from, int delta);
+  double TryMove(int s, int d, int lca);
+  bool BestMove(int lca, int* s, int* d, double* cost);
+  void PlaceNewLeaf(int leaf_node);
+  bool KlRun(int lca);
+  bool TryJoin(int node);
+  int ReplaceByLeaf(int node, TreemapLeaf leaf);
+  void Enqueue(int node);
   void BackSubstitute(int node, Eigen::VectorXd* x) const;
   void EnsureVariable(int variable);
 
@@ -202,6 +230,13 @@ class Treemap {
   std::vector<int> elim_node_;  // variable -> node that eliminates it
   std::vector<char> marginalizable_;  // variable -> may be dropped by a join
   std::vector<char> mark_;      // per-node scratch, all zero between calls
+  std::deque<int> queue_;       // nodes to optimise, FIFO
+  std::vector<int> touched_;    // nodes whose lists were recomputed while recording_
+  bool recording_ = false;
+  bool evaluating_ = false;     // tentative moves: no queueing
+  std::int64_t list_updates_ = 0;
+  std::vector<int> finished_;   // nodes the optimiser marked optimised in this Optimize() call
+  std::int64_t kl_runs_ = 0, moves_ = 0, joins_ = 0, marginalized_ = 0, sparsified_ = 0;
   std::int64_t qr_count_ = 0;
   std::int64_t back_substitutions_ = 0;
 };
