@@ -17,6 +17,10 @@ add_library(loopbench_core STATIC
   src/treemap/backend_solve.cc
   src/treemap/backend_optimize.cc
   src/treemap/dense_reference.cc
+  src/treemap/linearize.cc
+  src/treemap/slam2d_driver.cc
+  src/treemap/solve.cc
+  src/treemap/solve_json.cc
   src/io/text_records.cc
   src/io/g2o.cc
   src/io/toro.cc
@@ -25,6 +29,7 @@ add_library(loopbench_core STATIC
   src/ceres/cost_functions.cc
   src/ceres/ground_truth.cc
   src/ceres/ground_truth_json.cc
+  src/ceres/linear_solve.cc
   src/report/sha256.cc
   src/report/provenance.cc
   ${LOOPBENCH_BUILD_INFO_CC}

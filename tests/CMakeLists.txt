@@ -46,3 +46,4 @@ loopbench_test(lumped_test)
 
 # Frese 2006: the treemap backend.
 loopbench_test(treemap_backend_test)
+loopbench_test(treemap_driver_test)

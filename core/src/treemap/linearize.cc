@@ -16,7 +16,8 @@ Matrix UpperCholesky(const Matrix& information) {
     throw std::invalid_argument("information matrix is not symmetric");
   }
   const Eigen::LLT<Matrix> llt(information);
-  if (llt.info() != Eigen::Success) throw std::invalid_argument("information matrix is not positive-definite");
+  if (llt.info() != Eigen::Success)
+    throw std::invalid_argument("information matrix is not positive-definite");
   return llt.matrixU();
 }
 
@@ -45,7 +46,8 @@ LinearRows LinearizePoseEdge(const SE2& xi, const SE2& xj, const SE2& z, const M
   return Whiten<3, 6>(UpperSqrtInformation(information), J, x0, e);
 }
 
-LinearRows LinearizeObservation(const SE2& xi, const Vector2& l, const Vector2& z, const Matrix2& information) {
+LinearRows LinearizeObservation(const SE2& xi, const Vector2& l, const Vector2& z,
+                                const Matrix2& information) {
   Matrix23 J_e_xi;
   Matrix2 J_e_l;
   const Vector2 e = ObservationError(xi, l, z, &J_e_xi, &J_e_l);
@@ -86,8 +88,8 @@ TreemapLeaf LeafBuilder::Build() const {
   for (const Piece& p : pieces_) {
     const Eigen::Index n = p.rows.a.rows();
     for (size_t k = 0; k < p.variables.size(); ++k) {
-      const auto column = std::find(leaf.variables.begin(), leaf.variables.end(), p.variables[k]) -
-                          leaf.variables.begin();
+      const auto column =
+          std::find(leaf.variables.begin(), leaf.variables.end(), p.variables[k]) - leaf.variables.begin();
       leaf.a.block(row, column, n, 1) += p.rows.a.col(static_cast<Eigen::Index>(k));
     }
     leaf.b.segment(row, n) = p.rows.b;

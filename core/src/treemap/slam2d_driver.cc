@@ -206,7 +206,8 @@ TreemapLeaf Slam2DDriver::Linearize(const RawLeaf& raw) const {
   LeafBuilder builder;
   const int pv = pose_var_[raw.pose];
   const SE2 x = PoseAt(raw.pose);
-  if (raw.has_prior) builder.Add({pv, pv + 1, pv + 2}, LinearizePosePrior(x, raw.prior_mean, prior_information_));
+  if (raw.has_prior)
+    builder.Add({pv, pv + 1, pv + 2}, LinearizePosePrior(x, raw.prior_mean, prior_information_));
   for (const Slam2DLink& link : raw.links) {
     const int fv = pose_var_[link.from], tv = pose_var_[link.to];
     builder.Add({fv, fv + 1, fv + 2, tv, tv + 1, tv + 2},
@@ -308,8 +309,8 @@ bool Slam2DDriver::CanSparsify(int pose) const {
   for (size_t i = 0; i < landmarks.size(); ++i) {
     for (size_t j = i + 1; j < landmarks.size(); ++j) {
       std::vector<int> shared;
-      std::set_intersection(landmarks[i].begin(), landmarks[i].end(), landmarks[j].begin(), landmarks[j].end(),
-                            std::back_inserter(shared));
+      std::set_intersection(landmarks[i].begin(), landmarks[i].end(), landmarks[j].begin(),
+                            landmarks[j].end(), std::back_inserter(shared));
       if (shared.size() < 2) return false;
     }
   }
@@ -352,7 +353,8 @@ bool Slam2DDriver::HasLandmark(int landmark) const {
 }
 
 Vector2 Slam2DDriver::LandmarkEstimate(int landmark) const {
-  if (!HasLandmark(landmark)) throw std::out_of_range("Slam2DDriver: unknown landmark " + std::to_string(landmark));
+  if (!HasLandmark(landmark))
+    throw std::out_of_range("Slam2DDriver: unknown landmark " + std::to_string(landmark));
   return LandmarkAt(landmark);
 }
 

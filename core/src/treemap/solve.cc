@@ -109,11 +109,12 @@ bool TreemapSolveOptions::IsValid(std::string* error) const {
 
 std::string TreemapSummary::BriefReport() const {
   char line[320];
-  std::snprintf(line, sizeof(line),
-                "treemap: %d steps, %.3f s (slowest step %d: %.2f ms, median %.3f ms); chi2 incremental %.10g, "
-                "final %.10g after %zu relinearisations%s",
-                steps, seconds, slowest_step, 1e3 * slowest_step_seconds, 1e3 * median_step_seconds,
-                incremental_chi2, final_chi2, relinearization_chi2.size(), converged ? " (converged)" : "");
+  std::snprintf(
+      line, sizeof(line),
+      "treemap: %d steps, %.3f s (slowest step %d: %.2f ms, median %.3f ms); chi2 incremental %.10g, "
+      "final %.10g after %zu relinearisations%s",
+      steps, seconds, slowest_step, 1e3 * slowest_step_seconds, 1e3 * median_step_seconds, incremental_chi2,
+      final_chi2, relinearization_chi2.size(), converged ? " (converged)" : "");
   return line;
 }
 
@@ -165,8 +166,8 @@ TreemapSummary SolveTreemap(const TreemapSolveOptions& options, Problem2D* probl
     WriteBack(driver, gauge, gauge_input, problem);
     summary.final_chi2 = Chi2(*problem);
     summary.relinearization_chi2.push_back(summary.final_chi2);
-    summary.converged =
-        std::abs(summary.final_chi2 - previous) <= options.convergence_tolerance * std::abs(summary.final_chi2);
+    summary.converged = std::abs(summary.final_chi2 - previous) <=
+                        options.convergence_tolerance * std::abs(summary.final_chi2);
     previous = summary.final_chi2;
   }
 

@@ -42,22 +42,25 @@ nlohmann::json ToJson(const TreemapSolveOptions& o) {
   const Slam2DOptions& d = o.driver;
   const TreemapCostModel& c = d.backend.cost;
   nlohmann::json covariance = nlohmann::json::array();
-  for (int r = 0; r < 3; ++r) covariance.push_back({d.first_pose_covariance(r, 0), d.first_pose_covariance(r, 1),
-                                                    d.first_pose_covariance(r, 2)});
-  return {{"window", d.window},
-          {"optimize", d.optimize},
-          {"insertion", d.backend.insertion == TreemapOptions::Insertion::kBalanced ? "balanced" : "new_root"},
-          {"max_unsuccessful_moves", d.backend.max_unsuccessful_moves},
-          {"budget_factor", d.backend.budget_factor},
-          {"cost_model", {{"c0", c.c0}, {"c1", c.c1}, {"c2", c.c2}, {"c3", c.c3}, {"bookkeeping", c.bookkeeping}}},
-          {"first_pose_covariance", covariance},
-          {"marginalize_poses", ToString(o.marginalize)},
-          {"sparsify", d.sparsify},
-          {"sparsification_distance", d.sparsification_distance},
-          {"step_estimate", d.step_estimate == Slam2DOptions::StepEstimate::kLevel ? "level" : "window"},
-          {"keep_measurements", d.keep_measurements},
-          {"final_relinearizations", o.final_relinearizations},
-          {"convergence_tolerance", o.convergence_tolerance}};
+  for (int r = 0; r < 3; ++r)
+    covariance.push_back(
+        {d.first_pose_covariance(r, 0), d.first_pose_covariance(r, 1), d.first_pose_covariance(r, 2)});
+  return {
+      {"window", d.window},
+      {"optimize", d.optimize},
+      {"insertion", d.backend.insertion == TreemapOptions::Insertion::kBalanced ? "balanced" : "new_root"},
+      {"max_unsuccessful_moves", d.backend.max_unsuccessful_moves},
+      {"budget_factor", d.backend.budget_factor},
+      {"cost_model",
+       {{"c0", c.c0}, {"c1", c.c1}, {"c2", c.c2}, {"c3", c.c3}, {"bookkeeping", c.bookkeeping}}},
+      {"first_pose_covariance", covariance},
+      {"marginalize_poses", ToString(o.marginalize)},
+      {"sparsify", d.sparsify},
+      {"sparsification_distance", d.sparsification_distance},
+      {"step_estimate", d.step_estimate == Slam2DOptions::StepEstimate::kLevel ? "level" : "window"},
+      {"keep_measurements", d.keep_measurements},
+      {"final_relinearizations", o.final_relinearizations},
+      {"convergence_tolerance", o.convergence_tolerance}};
 }
 
 nlohmann::json ToJson(const TreemapSummary& s) {

@@ -1,0 +1,212 @@
+#pragma once
+
+// The 2-D SLAM driver on top of the treemap backend (treemap.md §1.11, §1.12, §2): it owns the SLAM
+// meaning (poses, landmarks, measurements, linearisation points, which variables may be dropped) and feeds
+// the backend one leaf per robot step.
+//
+// One class covers both drivers of the original:
+//   * TmSlamDriver2DL (landmarks with 3-DOF odometry): steps whose only link is the odometry from the
+//     previous pose, plus the landmark observations from the new pose; marginalize_poses and sparsify on.
+//   * TmSlamDriver2DP (pose graph): steps with the odometry and the loop closures to earlier poses, no
+//     observations; marginalize_poses off so that every pose keeps an estimate. Unlike 2DP (one plain leaf
+//     per link, never relinearised) the step's links share one leaf and take part in the window.
+// Differences from the original, on purpose: the errors are g2o's (treemap/linearize.h), so the objective is
+// the one every engine minimises; the first pose's prior sits in the first step's leaf together with that
+// step's observations (2DL puts it in a leaf of its own); relinearisation runs every step (the original's
+// batch loop never relinearised, §1.11).
+//
+// Per step: variables of a new pose (3 scalar ids) and new landmarks (2) are allocated; the new pose is
+// linearised at (estimate of an earlier pose) * link (the previous pose's link when there is one), a new
+// landmark at pose * measurement (so its Jacobian uses the measured relative position, §4), everything else
+// at its current estimate. The newest `window` leaves are not integrable and are relinearised at the current
+// estimate every step; a leaf leaving the window becomes integrable and keeps its linearisation (a join may
+// then fold it in for good). Then Update() and a selective estimate (the current level and the window's
+// variables).
+
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "loopbench/geometry/se2.h"
+#include "loopbench/treemap/backend.h"
+
+namespace loopbench {
+
+// A relative-pose measurement z ~ X_from^-1 X_to (g2o's convention, model/problem2d.h). In a step, one end
+// is the new pose and the other an earlier one.
+struct Slam2DLink {
+  int from = 0;
+  int to = 0;
+  SE2 measurement;
+  Matrix3 information = Matrix3::Identity();
+};
+
+// A landmark observed from the step's pose: z ~ R^T (l - t) (Cartesian, in the robot frame).
+struct Slam2DObservation {
+  int landmark = 0;
+  Vector2 measurement = Vector2::Zero();
+  Matrix2 information = Matrix2::Identity();
+};
+
+struct Slam2DStep {
+  int pose = 0;  // a new pose id
+  // First step only: where the first pose is (the mean of its prior, which fixes the gauge).
+  SE2 first_pose;
+  std::vector<Slam2DLink> links;                // to earlier poses; empty on the first step only
+  std::vector<Slam2DObservation> observations;  // from `pose`
+  int level = 0;  // the story (treemap.md §2 "levels"); new variables of this step get it
+};
+
+struct Slam2DOptions {
+  // The backend's options. The driver calls Optimize() itself (see `optimize`) and installs its own
+  // sparsification hook, so backend.optimize and backend.sparsification are ignored.
+  TreemapOptions backend;
+  bool optimize = true;  // Treemap::Optimize() after every AddLeaf (part of the step's bookkeeping)
+  // Prior on the first pose (the 1 M test's diag(1e-4, 1e-4, 1e-4)).
+  Matrix3 first_pose_covariance = 1e-4 * Matrix3::Identity();
+  int window = 3;  // newest leaves kept relinearisable (nrOfNonlinearLeaves)
+  // Poses may be dropped for good by joins once nothing else uses them (CAN_BE_MARGINALIZED_OUT). A link to
+  // a dropped pose is then an error, so keep this off for pose graphs with loop closures.
+  bool marginalize_poses = true;
+  // Pose sparsification (§1.10) from the backend's hook. Needs Treemap::SparsifyOut.
+  bool sparsify = false;
+  double sparsification_distance = 4.0;  // m of odometric path behind the current pose
+  enum class StepEstimate {
+    kLevel,   // the current level's variables and the window's (every variable when only level 0 is used)
+    kWindow,  // the window's variables only
+  };
+  StepEstimate step_estimate = StepEstimate::kLevel;
+  // Keep the raw measurements of leaves outside the window, so that RelinearizeAll() can relinearise them.
+  bool keep_measurements = true;
+  // Record the backend's tree statistics (height, largest node, memory, worst-case cost) after every step.
+  // Costs a walk over the tree, outside the timed parts.
+  bool record_tree_stats = true;
+
+  bool IsValid(std::string* error) const;
+};
+
+// One row of the per-step trace. Times are steady-clock seconds.
+struct Slam2DStepRecord {
+  int step = 0;
+  int pose = 0;
+  int level = 0;
+  int leaves = 0;                  // live leaves after the step
+  int estimated_variables = 0;     // scalar variables the step's estimate computed
+  double bookkeeping_seconds = 0;  // linearising the new leaf, AddLeaf, Optimize (incl. sparsification)
+  double relinearize_seconds = 0;  // UpdateLeaf on the window
+  double update_seconds = 0;       // Treemap::Update (the QRs)
+  double estimate_seconds = 0;     // Treemap::Estimate (back-substitution)
+  // Tree after the step (record_tree_stats; zero otherwise).
+  int height = 0;
+  int largest_node = 0;
+  std::size_t memory_bytes = 0;
+  double worst_case_cost = 0;  // modelled seconds (TreemapCostModel)
+
+  double total_seconds() const {
+    return bookkeeping_seconds + relinearize_seconds + update_seconds + estimate_seconds;
+  }
+};
+
+struct Slam2DStats {
+  int steps = 0;
+  int poses = 0;
+  int landmarks = 0;
+  int links = 0;
+  int observations = 0;
+  std::int64_t relinearizations = 0;  // UpdateLeaf calls
+  int dropped_poses = 0;              // no leaf uses them any more (marginalised or sparsified)
+  int sparsified_poses = 0;
+  TreemapStats backend;
+};
+
+class Slam2DDriver {
+ public:
+  // Throws std::invalid_argument when !options.IsValid().
+  explicit Slam2DDriver(const Slam2DOptions& options = {});
+  Slam2DDriver(const Slam2DDriver&) = delete;  // the backend's hook points at this driver
+  Slam2DDriver& operator=(const Slam2DDriver&) = delete;
+
+  // Adds one robot step (one leaf) and updates the estimate. Throws std::invalid_argument when the pose is
+  // not new, a link does not join it to a known pose that is still represented, an observation's landmark
+  // id is negative, or (first step) links are given / (later steps) none are.
+  const Slam2DStepRecord& Step(const Slam2DStep& step);
+
+  // Full estimate of every variable still represented (the "full estimate" of §3b). Returns the count.
+  int EstimateAll();
+  // Selective estimate of one level's variables (§1.5 onlyUpdateLevel).
+  void EstimateLevel(int level);
+  // One Gauss-Newton relinearisation: every leaf whose raw measurements are still held (not joined, and
+  // inside the window or keep_measurements) is relinearised at the current estimates. Call EstimateAll()
+  // before (so that the linearisation point is the current full estimate) and after. Returns the count.
+  int RelinearizeAll();
+
+  // The sparsification rule (§1.10) for one pose: still represented, at least sparsification_distance of
+  // odometric path behind the newest pose, every leaf using it outside the window, and every pair of those
+  // leaves sharing at least 2 landmarks.
+  bool CanSparsify(int pose) const;
+
+  bool HasPose(int pose) const;
+  // Last estimate the driver saw; for a dropped pose that is from before it was dropped.
+  SE2 PoseEstimate(int pose) const;
+  bool PoseDropped(int pose) const;  // true: no leaf uses it any more, PoseEstimate is frozen
+  bool HasLandmark(int landmark) const;
+  Vector2 LandmarkEstimate(int landmark) const;
+  // First of the scalar backend ids of a pose (x, y, theta) or landmark (x, y); -1 when unknown.
+  int PoseVariable(int pose) const;
+  int LandmarkVariable(int landmark) const;
+  // Odometric path length from the first pose.
+  double PathLength(int pose) const;
+
+  // The backend's current leaves, in leaf id order (for the dense and Ceres oracles).
+  std::vector<TreemapLeaf> Leaves() const;
+  Treemap& treemap() { return treemap_; }
+  const Treemap& treemap() const { return treemap_; }
+  const std::vector<Slam2DStepRecord>& trace() const { return trace_; }
+  Slam2DStats stats() const;
+  const Slam2DOptions& options() const { return options_; }
+
+ private:
+  // The measurements of one leaf, kept for relinearisation (NonlinearLeaf).
+  struct RawLeaf {
+    int pose = 0;
+    bool has_prior = false;
+    SE2 prior_mean;
+    std::vector<Slam2DLink> links;
+    std::vector<Slam2DObservation> observations;
+  };
+
+  void CheckStep(const Slam2DStep& step) const;
+  int NewVariables(int count, int owner, int level);
+  SE2 PoseAt(int pose) const;  // current stored estimate
+  Vector2 LandmarkAt(int landmark) const;
+  TreemapLeaf Linearize(const RawLeaf& raw) const;
+  std::vector<int> WindowVariables() const;
+  int StepEstimate(int level);
+  std::vector<int> LiveLevelVariables(int level);
+  int EstimateVariables(std::vector<int> variables);
+  std::vector<int> LandmarksOf(int leaf_id) const;
+  void OnSparsificationCandidates(const std::vector<int>& candidates);
+  void ForgetJoinedLeaves();
+
+  Slam2DOptions options_;
+  Matrix3 prior_information_;
+  Treemap treemap_;
+  std::vector<int> pose_var_;      // pose id -> first scalar id, -1 unknown
+  std::vector<int> landmark_var_;  // landmark id -> first scalar id, -1 unknown
+  std::vector<int> owner_;         // scalar id -> 2 pose id (pose variables) or 2 landmark id + 1
+  std::vector<double> estimate_;   // scalar id -> last estimate seen (theta unwrapped)
+  std::vector<double> path_;       // pose id -> odometric path length
+  std::map<int, std::vector<int>> level_vars_;  // level -> scalar ids (pruned of dropped ones lazily)
+  std::unordered_map<int, RawLeaf> raw_;        // leaf id -> measurements
+  std::deque<int> window_;                      // leaf ids, oldest first
+  int last_pose_ = -1;
+  int next_var_ = 0;
+  Slam2DStats counts_;
+  std::vector<Slam2DStepRecord> trace_;
+};
+
+}  // namespace loopbench
