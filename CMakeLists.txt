@@ -1,11 +1,17 @@
 cmake_minimum_required(VERSION 3.22)
 project(loopbench VERSION 0.1.0 LANGUAGES CXX)
 
-# Five switches, no more (see README "Build options").
+# The switches (see README "Build options").
 option(BUILD_TESTING "Build the GoogleTest suite" ON)
 option(LOOPBENCH_BUILD_BENCHMARKS "Build the Google Benchmark suite" ON)
 option(LOOPBENCH_SANITIZE "Build everything with AddressSanitizer + UBSan" OFF)
 option(LOOPBENCH_WERROR "Treat warnings as errors" OFF)
+# Test-only: a deliberately slower SGD update, for the performance gate's self-test (README "Performance
+# tracking"). Never ON in a build whose numbers are kept.
+option(LOOPBENCH_TEST_SLOWDOWN "Slow down the SGD update (performance-gate self-test)" OFF)
+if(LOOPBENCH_TEST_SLOWDOWN)
+  add_compile_definitions(LOOPBENCH_TEST_SLOWDOWN)
+endif()
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)

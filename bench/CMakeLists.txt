@@ -5,3 +5,16 @@ loopbench_warnings(core_benchmark)
 add_executable(olson_benchmark olson_benchmark.cc)
 target_link_libraries(olson_benchmark PRIVATE loopbench::core loopbench::sim benchmark::benchmark)
 loopbench_warnings(olson_benchmark)
+
+# The performance-tracking suite that scripts/bench.sh runs and scripts/bench_compare.py gates (README
+# "Performance tracking"). alloc_counter.cc interposes malloc (glibc), which the sanitizers also do.
+add_executable(perf_suite
+  perf_main.cc
+  perf_iterative.cc
+  perf_treemap.cc
+  perf_core.cc
+  perf_render.cc
+  alloc_counter.cc
+)
+target_link_libraries(perf_suite PRIVATE loopbench::core loopbench::sim loopbench::plots benchmark::benchmark)
+loopbench_warnings(perf_suite)

@@ -126,6 +126,14 @@ class Olson {
         if (std::abs(beta) > std::abs(r[j])) beta = r[j];  // never move b past the constraint's optimum
         step[j] = beta / wsum[j];
       }
+#ifdef LOOPBENCH_TEST_SLOWDOWN
+      // Test-only wasted work for the performance gate's self-test (CMake LOOPBENCH_TEST_SLOWDOWN); the
+      // barrier keeps the compiler from merging the repeats, and the results are unchanged.
+      for (int k = 0; k < 8; ++k) {
+        asm volatile("" ::: "memory");
+        slowdown_sink_ = slowdown_sink_ + tree_.WeightSum(c.a, c.b)[0];
+      }
+#endif
       tree_.AddWeighted(c.a, c.b, step);
     }
     tree_.Flatten(&poses_);
@@ -149,6 +157,9 @@ class Olson {
   std::vector<Vec> poses_;  // by rank
   WeightedPrefixTree tree_;
   std::vector<Vec> m_delta_, weight_;  // per-iteration scratch, kept to avoid reallocating
+#ifdef LOOPBENCH_TEST_SLOWDOWN
+  volatile double slowdown_sink_ = 0.0;
+#endif
 };
 
 }  // namespace

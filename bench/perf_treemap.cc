@@ -1,0 +1,195 @@
+// The treemap backend alone (treemap/backend.h), on a random sparse linear problem with locality, as a
+// SLAM problem has: a weak prior leaf per scalar variable plus measurement leaves of 1-5 rows over 1-4
+// variables within +-4 of a centre (the shape of tests/treemap_backend_test.cc's RandomProblem, drawn with
+// loopbench::Random so that it is the same on every standard library).
+//
+//   BM_TreemapBuild:        AddLeaf for every leaf, Update (a QR per node) and a full Estimate.
+//   BM_TreemapStep:         one incremental step on the built tree: AddLeaf of a measurement in the middle
+//                           of the variable range, Update, and Estimate of that leaf's variables only.
+//   BM_TreemapFullEstimate: Estimate of every variable on an up-to-date tree (back-substitution only).
+//
+// Counters come from one untimed run: qr_count and back_substitutions deltas (node updates), leaves,
+// height, largest_node, the tree's memory_bytes and the run's heap allocations. Only AddLeaf, Update,
+// Estimate and stats are used, so the benchmark keeps working while the backend grows.
+
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <vector>
+
+#include "loopbench/sim/random.h"
+#include "loopbench/treemap/backend.h"
+#include "perf_support.h"
+
+namespace loopbench::bench {
+namespace {
+
+constexpr std::uint64_t kSeed = 2006;
+
+class LinearProblem {
+ public:
+  explicit LinearProblem(int variables) : n_(variables), random_(Random::Stream(kSeed, 1)) {}
+
+  TreemapLeaf Prior(int variable) {
+    TreemapLeaf leaf;
+    leaf.variables = {variable};
+    leaf.a = Eigen::MatrixXd::Constant(1, 1, 0.3);
+    leaf.b = Eigen::VectorXd::Constant(1, 0.3 * random_.Normal());
+    return leaf;
+  }
+
+  TreemapLeaf Measurement(int centre) {
+    const int count = 1 + Below(4);
+    std::vector<int> variables;
+    while (static_cast<int>(variables.size()) < count) {
+      const int v = std::clamp(centre + Below(9) - 4, 0, n_ - 1);
+      if (std::find(variables.begin(), variables.end(), v) == variables.end()) variables.push_back(v);
+    }
+    const int rows = 1 + Below(5);
+    TreemapLeaf leaf;
+    leaf.variables = std::move(variables);
+    leaf.a.resize(rows, static_cast<Eigen::Index>(leaf.variables.size()));
+    leaf.b.resize(rows);
+    for (int i = 0; i < rows; ++i) {
+      for (Eigen::Index j = 0; j < leaf.a.cols(); ++j) leaf.a(i, j) = random_.Normal();
+      leaf.b[i] = 3.0 * random_.Normal();
+    }
+    return leaf;
+  }
+
+  // Uniform in 0..k-1, from the top bits only (no libm: the same on every CPU).
+  int Below(int k) { return static_cast<int>(random_.Uniform() * k); }
+
+ private:
+  int n_;
+  Random random_;
+};
+
+// Leaves in the order a SLAM front end would produce them: for each variable, its prior, then a
+// measurement centred on it (so most measurements tie it to its recent neighbours).
+std::vector<TreemapLeaf> Leaves(int variables) {
+  LinearProblem problem(variables);
+  std::vector<TreemapLeaf> leaves;
+  for (int v = 0; v < variables; ++v) {
+    leaves.push_back(problem.Prior(v));
+    leaves.push_back(problem.Measurement(v));
+  }
+  return leaves;
+}
+
+// Measurements that the step benchmark adds, cycling: all centred in the middle of the range.
+std::vector<TreemapLeaf> MiddleMeasurements(int variables, int count) {
+  LinearProblem problem(variables);
+  std::vector<TreemapLeaf> leaves;
+  for (int k = 0; k < count; ++k) leaves.push_back(problem.Measurement(variables / 2 + problem.Below(9) - 4));
+  return leaves;
+}
+
+// Pinned rather than the defaults, so that the counters move only when the backend's passes change (not
+// when a default does): each leaf becomes the new root, no optimiser. With the leaves in variable order that
+// chain keeps the locality (a node passes up the ~9 variables around its position), so every QR is small;
+// weight-balanced insertion scatters neighbours and stacks ~1400 variables at the root. The middle step's
+// dirty path is then half the chain: many small node updates, the backend's passes at scale.
+TreemapOptions Pinned() {
+  TreemapOptions options;
+  options.insertion = TreemapOptions::Insertion::kNewRoot;
+  options.optimize = false;
+  return options;
+}
+
+Treemap Build(const std::vector<TreemapLeaf>& leaves) {
+  Treemap tree(Pinned());
+  for (const TreemapLeaf& leaf : leaves) tree.AddLeaf(leaf);
+  return tree;
+}
+
+void ReportTree(benchmark::State& state, const TreemapStats& s) {
+  state.counters["leaves"] = s.leaves;
+  state.counters["height"] = s.height;
+  state.counters["largest_node"] = s.largest_node;
+  state.counters["memory_bytes"] = static_cast<double>(s.memory_bytes);
+}
+
+void BM_TreemapBuild(benchmark::State& state) {
+  const std::vector<TreemapLeaf> leaves = Leaves(static_cast<int>(state.range(0)));
+  for (auto _ : state) {
+    Treemap tree = Build(leaves);
+    benchmark::DoNotOptimize(tree.Estimate().data());
+  }
+  AllocationCounts allocations;
+  Treemap tree(Pinned());
+  {
+    AllocationScope scope;
+    tree = Build(leaves);
+    tree.Estimate();
+    allocations = scope.counts();
+  }
+  const TreemapStats s = tree.stats();
+  state.counters["qr_count"] = static_cast<double>(s.qr_count);
+  state.counters["back_substitutions"] = static_cast<double>(s.back_substitutions);
+  ReportTree(state, s);
+  ReportAllocations(state, allocations);
+}
+BENCHMARK(BM_TreemapBuild)->ArgName("variables")->Arg(1500)->Unit(benchmark::kMillisecond);
+
+void BM_TreemapStep(benchmark::State& state) {
+  const int variables = static_cast<int>(state.range(0));
+  Treemap base = Build(Leaves(variables));
+  base.Estimate();
+  constexpr int kSteps = 64;  // per copy of the built tree, so it grows by at most this many leaves
+  const std::vector<TreemapLeaf> extra = MiddleMeasurements(variables, kSteps);
+  Treemap tree = base;
+  int step = 0;
+  for (auto _ : state) {
+    if (step == kSteps) {
+      state.PauseTiming();
+      tree = base;
+      step = 0;
+      state.ResumeTiming();
+    }
+    const TreemapLeaf& leaf = extra[step++];
+    tree.AddLeaf(leaf);
+    tree.Update();
+    benchmark::DoNotOptimize(tree.Estimate(leaf.variables));
+  }
+  tree = base;
+  const TreemapStats before = tree.stats();
+  AllocationCounts allocations;
+  {
+    AllocationScope scope;
+    tree.AddLeaf(extra[0]);
+    tree.Update();
+    tree.Estimate(extra[0].variables);
+    allocations = scope.counts();
+  }
+  const TreemapStats after = tree.stats();
+  state.counters["qr_count"] = static_cast<double>(after.qr_count - before.qr_count);
+  state.counters["back_substitutions"] =
+      static_cast<double>(after.back_substitutions - before.back_substitutions);
+  ReportTree(state, after);
+  ReportAllocations(state, allocations);
+}
+BENCHMARK(BM_TreemapStep)->ArgName("variables")->Arg(1500)->Unit(benchmark::kMicrosecond);
+
+void BM_TreemapFullEstimate(benchmark::State& state) {
+  Treemap tree = Build(Leaves(static_cast<int>(state.range(0))));
+  tree.Update();
+  for (auto _ : state) benchmark::DoNotOptimize(tree.Estimate().data());
+  const TreemapStats before = tree.stats();
+  AllocationCounts allocations;
+  {
+    AllocationScope scope;
+    tree.Estimate();
+    allocations = scope.counts();
+  }
+  const TreemapStats after = tree.stats();
+  state.counters["qr_count"] = static_cast<double>(after.qr_count - before.qr_count);
+  state.counters["back_substitutions"] =
+      static_cast<double>(after.back_substitutions - before.back_substitutions);
+  ReportTree(state, after);
+  ReportAllocations(state, allocations);
+}
+BENCHMARK(BM_TreemapFullEstimate)->ArgName("variables")->Arg(1500)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace loopbench::bench
