@@ -178,4 +178,34 @@ TEST(Cli, GenerateSmallWritesAWorldThatSolves) {
   EXPECT_LT(j["final_chi2"].get<double>(), j["initial_chi2"].get<double>());
 }
 
+TEST(Cli, TreemapSolveWritesTheReportKeysAndAPerStepTrace) {
+  const std::string dir = Temp("world"), trace = Temp("trace.json"), report = Temp("report.json");
+  ASSERT_EQ(RunCli("generate small --poses 40 --landmarks 8 --seed 2 --out " + dir).exit_code, 0);
+  const std::string world = dir + "/world.g2o";
+  const Result r = RunCli("solve --engine treemap --relinearize 2 --in " + world + " --trace " + trace +
+                          " --report " + report);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(Slurp(report));
+  for (const char* key : {"engine", "init", "initial_chi2", "final_chi2", "iterations", "seconds", "vertices",
+                          "edges", "converged", "summary", "options", "provenance"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_EQ(j["engine"], "treemap");
+  EXPECT_EQ(j["iterations"], 40);  // one step per pose
+  EXPECT_LT(j["final_chi2"].get<double>(), j["initial_chi2"].get<double>());
+  EXPECT_EQ(j["summary"]["relinearization_chi2"].size(), 2u);
+  EXPECT_FALSE(j["summary"].contains("trace"));  // it went to --trace
+  const nlohmann::json t = nlohmann::json::parse(Slurp(trace));
+  ASSERT_EQ(t.size(), 40u);
+  EXPECT_EQ(t[39]["step"], 39);
+  for (const char* key : {"seconds", "bookkeeping_seconds", "update_seconds", "estimate_seconds", "height",
+                          "largest_node", "memory_bytes", "worst_case_cost"}) {
+    EXPECT_TRUE(t[39].contains(key)) << key;
+  }
+  // Options that do not apply are usage errors, both ways round.
+  EXPECT_EQ(RunCli("solve --engine treemap --iterations 3 --in " + world).exit_code, 2);
+  EXPECT_EQ(RunCli("solve --engine treemap --init odometry --in " + world).exit_code, 2);
+  EXPECT_EQ(RunCli("solve --engine sgd --window 2 --in " + world).exit_code, 2);
+}
+
 }  // namespace

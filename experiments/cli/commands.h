@@ -17,7 +17,7 @@ class UsageError : public std::runtime_error {
 };
 
 struct SolveCommandOptions {
-  std::string engine = "ceres";  // ceres | sgd | gauss-seidel | mlr
+  std::string engine = "ceres";  // ceres | sgd | gauss-seidel | mlr | treemap
   std::string init = "file";     // file | odometry | tree | chordal | best (best: ceres only)
   std::string in;
   std::string format = "auto";  // auto | g2o | toro | isam
@@ -31,6 +31,10 @@ struct SolveCommandOptions {
   double relative_decrease = 0.0;  // iterative engines: stop when chi2 falls by less than this fraction
   std::string order = "file";      // sgd: file | shuffled
   std::uint64_t seed = 1;          // sgd: shuffle seed
+  int window = 3;                  // treemap: leaves kept relinearisable
+  bool sparsify = false;           // treemap: pose sparsification
+  int relinearize = 0;             // treemap: Gauss-Newton passes after the last step
+  bool keep_poses = false;         // treemap: never marginalise poses (default: landmark odometry files do)
   bool polish = false;             // run ceres from the engine's result
   int threads = 1;
   std::string command_line;

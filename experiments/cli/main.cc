@@ -28,8 +28,8 @@ int main(int argc, char** argv) {
   SolveCommandOptions solve;
   solve.command_line = command_line;
   CLI::App* solve_cmd = app.add_subcommand("solve", "Optimise a 2-D pose graph or landmark problem");
-  solve_cmd->add_option("--engine", solve.engine, "Optimiser: ceres, sgd, gauss-seidel, mlr")
-      ->check(CLI::IsMember({"ceres", "sgd", "gauss-seidel", "mlr"}))
+  solve_cmd->add_option("--engine", solve.engine, "Optimiser: ceres, sgd, gauss-seidel, mlr, treemap")
+      ->check(CLI::IsMember({"ceres", "sgd", "gauss-seidel", "mlr", "treemap"}))
       ->capture_default_str();
   solve_cmd
       ->add_option("--init", solve.init,
@@ -60,6 +60,16 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"file", "shuffled"}))
       ->capture_default_str();
   solve_cmd->add_option("--seed", solve.seed, "sgd: seed for --order shuffled")->capture_default_str();
+  solve_cmd->add_option("--window", solve.window, "treemap: newest leaves relinearised every step")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  solve_cmd->add_flag("--sparsify", solve.sparsify, "treemap: sparsify old poses (>= 4 m behind)");
+  solve_cmd
+      ->add_option("--relinearize", solve.relinearize, "treemap: Gauss-Newton passes after the last step")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  solve_cmd->add_flag("--keep-poses", solve.keep_poses,
+                      "treemap: keep every pose (landmark files otherwise let joins marginalise old ones)");
   solve_cmd->add_flag("--polish", solve.polish, "Run Ceres from the engine's result");
   solve_cmd
       ->add_option(
@@ -163,13 +173,20 @@ int main(int argc, char** argv) {
   // Options that the chosen engine would silently ignore are usage errors.
   if (solve_cmd->parsed()) {
     const bool ceres = solve.engine == "ceres", sgd = solve.engine == "sgd";
+    const bool treemap = solve.engine == "treemap";
     auto applies = [&](const std::string& option) {
+      if (option == "--window" || option == "--sparsify" || option == "--relinearize" ||
+          option == "--keep-poses")
+        return treemap;
+      if (option == "--init") return !treemap;  // treemap linearises incrementally from the first pose
+      if (treemap) return option == "--trace";
       if (option == "--order" || option == "--seed") return sgd;
       if (option == "--max-iterations" || option == "--threads") return ceres || solve.polish;  // Ceres' own
       return !ceres;  // the iterative engines' options
     };
     for (const char* option : {"--iterations", "--seconds", "--trace", "--polish", "--relative-decrease",
-                               "--order", "--seed", "--max-iterations", "--threads"}) {
+                               "--order", "--seed", "--max-iterations", "--threads",
+                               "--init", "--window", "--sparsify", "--relinearize", "--keep-poses"}) {
       if (solve_cmd->count(option) > 0 && !applies(option)) {
         std::cerr << "loopbench: usage error: " << option << " does not apply to --engine " << solve.engine
                   << (std::string(option) == "--max-iterations" ? " without --polish" : "") << "\n";

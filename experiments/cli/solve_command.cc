@@ -13,6 +13,7 @@
 #include "loopbench/report/provenance.h"
 #include "loopbench/sgd/lumped.h"
 #include "loopbench/sgd/olson.h"
+#include "loopbench/treemap/solve.h"
 
 namespace loopbench::cli {
 namespace {
@@ -68,6 +69,36 @@ IterativeSummary RunIterative(const SolveCommandOptions& o, Problem2D* problem,
   return SolveMlr(options, problem);
 }
 
+// Treemap (treemap/solve.h): the problem fed step by step in pose id order, each new pose linearised from an
+// earlier one, so --init does not apply; "iterations" are the steps.
+void RunTreemap(const SolveCommandOptions& o, Problem2D* problem, nlohmann::json* report) {
+  if (problem->GaugePoses().size() != 1 || !problem->fixed_points.empty()) {
+    throw UsageError("engine 'treemap' needs a gauge of one pose; " + o.in + " fixes several vertices");
+  }
+  TreemapSolveOptions options;
+  options.driver.window = o.window;
+  options.driver.sparsify = o.sparsify;
+  options.final_relinearizations = o.relinearize;
+  if (o.keep_poses) options.marginalize = TreemapSolveOptions::Marginalize::kNo;
+  if (std::string why; !options.IsValid(&why)) throw UsageError(why);
+  const TreemapSummary summary = SolveTreemap(options, problem);
+  Progress(summary.BriefReport());
+  nlohmann::json& r = *report;
+  r["init"] = "incremental";
+  r["best_init"] = nullptr;
+  r["initial_chi2"] = summary.initial_chi2;
+  r["final_chi2"] = summary.final_chi2;
+  r["iterations"] = summary.steps;
+  r["seconds"] = summary.seconds;
+  r["converged"] = summary.converged;
+  r["stop_reason"] = nullptr;
+  r["options"] = ToJson(options);
+  nlohmann::json summary_json = ToJson(summary);
+  if (!o.trace.empty()) WriteText(o.trace, summary_json["trace"].dump(1) + "\n");
+  summary_json.erase("trace");
+  r["summary"] = summary_json;
+}
+
 }  // namespace
 
 int RunSolve(const SolveCommandOptions& o) {
@@ -101,6 +132,8 @@ int RunSolve(const SolveCommandOptions& o) {
     report["stop_reason"] = nullptr;
     report["summary"] = ToJson(summary);
     report["options"] = ToJson(ceres_options);
+  } else if (o.engine == "treemap") {
+    RunTreemap(o, &problem, &report);
   } else {
     Initialisation init;
     ParseInitialisation(o.init, &init);
