@@ -77,7 +77,7 @@ std::vector<TreemapLeaf> Leaves(int variables) {
   return leaves;
 }
 
-// Measurements that the step benchmark adds, cycling: all centred in the middle of the range.
+// Measurements centred in the middle of the range, for the step benchmark.
 std::vector<TreemapLeaf> MiddleMeasurements(int variables, int count) {
   LinearProblem problem(variables);
   std::vector<TreemapLeaf> leaves;
@@ -136,18 +136,14 @@ void BM_TreemapStep(benchmark::State& state) {
   const int variables = static_cast<int>(state.range(0));
   Treemap base = Build(Leaves(variables));
   base.Estimate();
-  constexpr int kSteps = 64;  // per copy of the built tree, so it grows by at most this many leaves
-  const std::vector<TreemapLeaf> extra = MiddleMeasurements(variables, kSteps);
+  const TreemapLeaf leaf = MiddleMeasurements(variables, 1).front();
+  // Every timed step starts from the same built tree (copied untimed), so that each one does the same work
+  // and the time does not depend on how many iterations the run makes.
   Treemap tree = base;
-  int step = 0;
   for (auto _ : state) {
-    if (step == kSteps) {
-      state.PauseTiming();
-      tree = base;
-      step = 0;
-      state.ResumeTiming();
-    }
-    const TreemapLeaf& leaf = extra[step++];
+    state.PauseTiming();
+    tree = base;
+    state.ResumeTiming();
     tree.AddLeaf(leaf);
     tree.Update();
     benchmark::DoNotOptimize(tree.Estimate(leaf.variables));
@@ -157,9 +153,9 @@ void BM_TreemapStep(benchmark::State& state) {
   AllocationCounts allocations;
   {
     AllocationScope scope;
-    tree.AddLeaf(extra[0]);
+    tree.AddLeaf(leaf);
     tree.Update();
-    tree.Estimate(extra[0].variables);
+    tree.Estimate(leaf.variables);
     allocations = scope.counts();
   }
   const TreemapStats after = tree.stats();

@@ -74,7 +74,8 @@ run_suite() {  # run_suite OUT.json [extra benchmark flags...]
   shift
   "$bin" --benchmark_repetitions=9 --benchmark_enable_random_interleaving=true \
     --benchmark_min_time=$min_time --benchmark_out="$file" --benchmark_out_format=json \
-    --benchmark_context=machine=$label,mode=$mode,min_time=$min_time "$@" >/dev/null
+    --benchmark_context=machine=$label,mode=$mode,min_time=$min_time "$@" >/dev/null 2>"$file.log" ||
+    { cat "$file.log" >&2; echo "bench.sh: $bin failed" >&2; exit 2; }
 }
 
 start=$(date +%s)

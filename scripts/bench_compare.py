@@ -250,9 +250,11 @@ def rerun(binary, names, new, args):
                "--benchmark_out_format=json"]
     print("bench_compare: rerunning %s" % " ".join(command), flush=True)
     try:
-        subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
+        done = subprocess.run(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        if done.returncode != 0:
+            raise BadInput("%s: rerun failed (exit %d): %s" % (binary, done.returncode, done.stderr.strip()))
         return Run(out.name)
-    except (OSError, subprocess.CalledProcessError) as e:
+    except OSError as e:
         raise BadInput("%s: rerun failed: %s" % (binary, e))
     finally:
         os.unlink(out.name)
