@@ -213,9 +213,9 @@ void Treemap::RemoveLeaf(int id) {
 
 // Dirty nodes (flag `valid` clear) with every node after its descendants. The dirty set is closed
 // towards the root, so a pre-order walk that only enters dirty children finds all of it.
-std::vector<int> Treemap::DirtyPostOrder(bool Node::*valid) const {
+std::vector<int> Treemap::DirtyPostOrder(bool Node::*valid, int from) const {
   std::vector<int> order, stack;
-  if (root_ >= 0 && !(nodes_[root_].*valid)) stack.push_back(root_);
+  if (from >= 0 && !(nodes_[from].*valid)) stack.push_back(from);
   while (!stack.empty()) {
     const int n = stack.back();
     stack.pop_back();
@@ -230,7 +230,7 @@ std::vector<int> Treemap::DirtyPostOrder(bool Node::*valid) const {
 }
 
 void Treemap::RefreshLists() {
-  for (int n : DirtyPostOrder(&Node::lists_valid)) ComputeLists(n);
+  for (int n : DirtyPostOrder(&Node::lists_valid, scope_ >= 0 ? scope_ : root_)) ComputeLists(n);
 }
 
 // treemap.md §1.3: sum the children's (or the leaf's) counts; a variable whose count reaches its total is
@@ -292,6 +292,7 @@ TreemapStats Treemap::stats() const {
   s.back_substitutions = back_substitutions_;
   s.worst_case_cost = WorstCaseCost();
   s.kl_runs = kl_runs_;
+  s.list_updates = list_updates_;
   s.moves = moves_;
   s.joins = joins_;
   s.marginalized = marginalized_;

@@ -24,6 +24,9 @@ namespace {
 
 // Improvements below this (modelled seconds) are noise (the original's eps / 2, §1.8).
 constexpr double kEpsilon = 0.5e-9;
+// How far below lca a KL move looks: subtrees on its worst path, destinations along the greedy descent.
+constexpr int kSubtreeDepth = 6;
+constexpr int kDestinationDepth = 8;
 
 int SharedCount(const std::vector<std::pair<int, int>>& a, const std::vector<std::pair<int, int>>& b) {
   int shared = 0;
@@ -91,11 +94,12 @@ void Treemap::Enqueue(int node) {
   queue_.push_back(node);
 }
 
-// Clears the bookkeeping flag of `node` and its ancestors (the factors are left alone).
+// Clears the bookkeeping flag of `node` and its ancestors up to scope_ (the factors are left alone).
 void Treemap::InvalidateLists(int node) {
   for (int p = node; p >= 0; p = nodes_[p].parent) {
     if (!nodes_[p].lists_valid && p != node) break;
     nodes_[p].lists_valid = false;
+    if (p == scope_) break;
   }
 }
 
@@ -169,13 +173,10 @@ double Treemap::TryMove(int s, int d, int lca) {
 bool Treemap::BestMove(int lca, int* best_s, int* best_d, double* best_cost) {
   std::vector<int> subtrees;
   // lca's worst path: descend into the child with the larger worst-case cost.
-  for (int n = lca, depth = 0; !nodes_[n].IsLeaf(); ++depth) {
+  for (int n = lca, depth = 0; !nodes_[n].IsLeaf() && depth <= kSubtreeDepth; ++depth) {
     const Node& node = nodes_[n];
     const int worse = nodes_[node.child[0]].worst_cost >= nodes_[node.child[1]].worst_cost ? 0 : 1;
-    if (depth >= 1) {
-      subtrees.push_back(node.child[worse]);
-      subtrees.push_back(node.child[1 - worse]);
-    }
+    if (depth >= 1) subtrees.push_back(node.child[worse]);
     n = node.child[worse];
   }
   bool found = false;
@@ -186,7 +187,8 @@ bool Treemap::BestMove(int lca, int* best_s, int* best_d, double* best_cost) {
     int top = s;
     while (nodes_[top].parent != lca) top = nodes_[top].parent;
     const Node& l = nodes_[lca];
-    for (int d = l.child[0] == top ? l.child[1] : l.child[0]; d >= 0;) {
+    int depth = 0;
+    for (int d = l.child[0] == top ? l.child[1] : l.child[0]; d >= 0 && depth++ < kDestinationDepth;) {
       if (SharedCount(nodes_[d].passed, nodes_[s].passed) == 0) break;
       if (!nodes_[d].locked) {
         const double cost = TryMove(s, d, lca);
@@ -242,6 +244,7 @@ void Treemap::PlaceNewLeaf(int leaf) {
 bool Treemap::KlRun(int lca) {
   ++kl_runs_;
   const double start = nodes_[lca].worst_cost;
+  scope_ = lca;
   std::vector<Move> kept;
   std::vector<int> touched;
   bool improved = false;
@@ -268,9 +271,11 @@ bool Treemap::KlRun(int lca) {
     for (auto it = kept.rbegin(); it != kept.rend(); ++it) UndoMove(*it);
     RefreshLists();
     evaluating_ = false;
+    scope_ = -1;
     return false;
   }
   evaluating_ = false;
+  scope_ = -1;
   for (int n : touched) Invalidate(n);
   RefreshLists();
   moves_ += static_cast<std::int64_t>(kept.size());

@@ -21,7 +21,7 @@ constexpr double kRankTolerance = 1e-12;
 }  // namespace
 
 void Treemap::Update() {
-  for (int n : DirtyPostOrder(&Node::factor_valid)) Factorize(n);
+  for (int n : DirtyPostOrder(&Node::factor_valid, root_)) Factorize(n);
 }
 
 // treemap.md §1.4: stack, order eliminated-then-passed, unpivoted Householder QR, split.

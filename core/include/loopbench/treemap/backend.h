@@ -36,6 +36,8 @@
 #include <utility>
 #include <vector>
 
+#include "loopbench/treemap/cost_model.h"
+
 namespace loopbench {
 
 // One leaf: a whitened linearised measurement, ||a x_variables - b||^2. Variable ids are distinct and
@@ -48,16 +50,6 @@ struct TreemapLeaf {
 
 class Treemap;
 
-// Modelled seconds for one node QR over n stacked variables, c(n) = c0 + c1 n + c2 n^2 + c3 n^3
-// (treemap.md §1.3). The defaults are a fit to this project's development machine (AMD EPYC, Eigen
-// Householder QR, Release), produced by FitTreemapCostModel(MeasureQrTimes(...)); see
-// results/treemap_building/cost_model.json. Deterministic: the optimiser's decisions depend only on these
-// numbers, never on a clock.
-struct TreemapCostModel {
-  double c0 = 1.5e-6, c1 = 1.2e-6, c2 = 4.5e-8, c3 = 1.8e-9;  // TODO(treemap): replace by our own fit
-  double bookkeeping = 3.8e-6;  // modelled seconds per node list recomputation (the original's figure)
-  double operator()(int n) const { return c0 + n * (c1 + n * (c2 + n * c3)); }
-};
 
 struct TreemapOptions {
   enum class Insertion {
@@ -99,6 +91,7 @@ struct TreemapStats {
   std::int64_t qr_count = 0;            // node QRs since construction (deterministic work counter)
   std::int64_t back_substitutions = 0;  // nodes visited by Estimate() since construction
   double worst_case_cost = 0.0;         // modelled seconds of the root's worst leaf-to-root path (§1.3)
+  std::int64_t list_updates = 0;        // node bookkeeping recomputations (the optimiser's work counter)
   std::int64_t kl_runs = 0;             // Optimize(): Kernighan-Lin runs since construction
   std::int64_t moves = 0;               // subtree moves kept
   std::int64_t joins = 0;               // JoinSubtree() calls (including the optimiser's)
@@ -201,7 +194,7 @@ class Treemap {
   void Invalidate(int node);
   void ChangeVariables(int leaf_node, const std::vector<int>& old_vars, const std::vector<int>& new_vars);
   int DescendToElimination(int variable, int from, int new_total) const;
-  std::vector<int> DirtyPostOrder(bool Node::*valid) const;
+  std::vector<int> DirtyPostOrder(bool Node::*valid, int from) const;
   void RefreshLists();
   void ComputeLists(int node);
   void Factorize(int node);
@@ -234,6 +227,7 @@ class Treemap {
   std::vector<int> touched_;    // nodes whose lists were recomputed while recording_
   bool recording_ = false;
   bool evaluating_ = false;     // tentative moves: no queueing
+  int scope_ = -1;              // during a KL run: its lca, above which bookkeeping is left alone
   std::int64_t list_updates_ = 0;
   std::vector<int> finished_;   // nodes the optimiser marked optimised in this Optimize() call
   std::int64_t kl_runs_ = 0, moves_ = 0, joins_ = 0, marginalized_ = 0, sparsified_ = 0;
