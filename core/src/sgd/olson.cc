@@ -129,9 +129,9 @@ class Olson {
 #ifdef LOOPBENCH_TEST_SLOWDOWN
       // Test-only wasted work for the performance gate's self-test (CMake LOOPBENCH_TEST_SLOWDOWN); the
       // barrier keeps the compiler from merging the repeats, and the results are unchanged.
-      for (int k = 0; k < 8; ++k) {
+      for (int k = 0; k < 16; ++k) {
         asm volatile("" ::: "memory");
-        slowdown_sink_ = slowdown_sink_ + tree_.WeightSum(c.a, c.b)[0];
+        slowdown_sink_ = slowdown_sink_ + tree_.Pose(c.b)[0];  // an O(log N) prefix query
       }
 #endif
       tree_.AddWeighted(c.a, c.b, step);
