@@ -127,12 +127,11 @@ class Olson {
         step[j] = beta / wsum[j];
       }
 #ifdef LOOPBENCH_TEST_SLOWDOWN
-      // Test-only wasted work for the performance gate's self-test (CMake LOOPBENCH_TEST_SLOWDOWN); the
-      // barrier keeps the compiler from merging the repeats, and the results are unchanged.
-      for (int k = 0; k < 16; ++k) {
-        asm volatile("" ::: "memory");
-        slowdown_sink_ = slowdown_sink_ + tree_.Pose(c.b)[0];  // an O(log N) prefix query
-      }
+      // Test-only wasted work for the performance gate's self-test (CMake LOOPBENCH_TEST_SLOWDOWN): a chain
+      // of dependent multiply-adds (~0.5 us) stored to a volatile, so it is neither removed nor overlapped.
+      double waste = slowdown_sink_;
+      for (int k = 0; k < 256; ++k) waste = waste * 0.999 + r[0];
+      slowdown_sink_ = waste;
 #endif
       tree_.AddWeighted(c.a, c.b, step);
     }
