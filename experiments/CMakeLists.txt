@@ -1,2 +1,3 @@
 add_subdirectory(cli)
 add_subdirectory(olson2006)
+add_subdirectory(figures)

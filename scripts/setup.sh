@@ -11,6 +11,7 @@ packages=(
   libgtest-dev libgmock-dev
   nlohmann-json3-dev libcli11-dev
   libosmesa6-dev libpng-dev
+  python3-matplotlib
 )
 
 missing=()

@@ -51,3 +51,14 @@ loopbench_test(treemap_driver_test)
 # The performance gate (scripts/bench_compare.py), with Debian's python3 and python3-scipy (setup.sh).
 add_test(NAME BenchCompare.Gate COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/bench_compare_test.py)
 loopbench_test(treemap_structure_test)
+
+# Video frames: the iteration observer, FrameWriter, and the --frames options of solve and olson2006.
+loopbench_test(frames_test)
+target_link_libraries(frames_test PRIVATE loopbench::plots PNG::PNG nlohmann_json::nlohmann_json)
+target_compile_definitions(frames_test PRIVATE LOOPBENCH_CLI="$<TARGET_FILE:loopbench>"
+                                               LOOPBENCH_OLSON2006="$<TARGET_FILE:olson2006>")
+add_dependencies(frames_test loopbench olson2006)
+
+# The chart scripts (plots/charts), with Debian's python3 and python3-matplotlib; skipped without matplotlib.
+add_test(NAME Charts.Python COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/charts_test.py)
+set_tests_properties(Charts.Python PROPERTIES SKIP_RETURN_CODE 77)

@@ -36,6 +36,8 @@ struct SolveCommandOptions {
   int relinearize = 0;             // treemap: Gauss-Newton passes after the last step
   bool keep_poses = false;         // treemap: never marginalise poses (default: landmark odometry files do)
   bool polish = false;             // run ceres from the engine's result
+  std::string frames;              // iterative engines: write map frames (PNG) into this directory
+  int every = 1;                   // a frame every this many iterations (and the last)
   int threads = 1;
   std::string command_line;
 };

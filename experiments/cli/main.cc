@@ -71,6 +71,11 @@ int main(int argc, char** argv) {
   solve_cmd->add_flag("--keep-poses", solve.keep_poses,
                       "treemap: keep every pose (landmark files otherwise let joins marginalise old ones)");
   solve_cmd->add_flag("--polish", solve.polish, "Run Ceres from the engine's result");
+  solve_cmd->add_option("--frames", solve.frames,
+                        "Iterative engines: write map frames DIR/frame_00000.png, ... (for loopbench video)");
+  solve_cmd->add_option("--every", solve.every, "With --frames: a frame every N iterations (and the last)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   solve_cmd
       ->add_option(
           "--relative-decrease", solve.relative_decrease,
@@ -184,8 +189,12 @@ int main(int argc, char** argv) {
       if (option == "--max-iterations" || option == "--threads") return ceres || solve.polish;  // Ceres' own
       return !ceres;  // the iterative engines' options
     };
+    if (solve_cmd->count("--every") > 0 && solve.frames.empty()) {
+      std::cerr << "loopbench: usage error: --every needs --frames\n";
+      return 2;
+    }
     for (const char* option : {"--iterations", "--seconds", "--trace", "--polish", "--relative-decrease",
-                               "--order", "--seed", "--max-iterations", "--threads",
+                               "--order", "--seed", "--max-iterations", "--threads", "--frames", "--every",
                                "--init", "--window", "--sparsify", "--relinearize", "--keep-poses"}) {
       if (solve_cmd->count(option) > 0 && !applies(option)) {
         std::cerr << "loopbench: usage error: " << option << " does not apply to --engine " << solve.engine

@@ -8,6 +8,7 @@
 #include "loopbench/ceres/ground_truth.h"
 #include "loopbench/io/g2o.h"
 #include "loopbench/model/chi2.h"
+#include "loopbench/plots/frames.h"
 #include "loopbench/relax/gauss_seidel.h"
 #include "loopbench/relax/mlr.h"
 #include "loopbench/report/provenance.h"
@@ -35,7 +36,10 @@ GroundTruthOptions CeresOptions(const SolveCommandOptions& o, const std::string&
   return options;
 }
 
-// Runs the iterative engine named in `o` on the problem's current estimate.
+IterativeSummary RunEngine(const SolveCommandOptions& o, const StoppingRule& stopping, Problem2D* problem,
+                           nlohmann::json* options_json);
+
+// Runs the iterative engine named in `o` on the problem's current estimate (with --frames, drawing it).
 IterativeSummary RunIterative(const SolveCommandOptions& o, Problem2D* problem,
                               nlohmann::json* options_json) {
   StoppingRule stopping;
@@ -43,6 +47,24 @@ IterativeSummary RunIterative(const SolveCommandOptions& o, Problem2D* problem,
   stopping.max_seconds = o.seconds;
   stopping.relative_decrease = o.relative_decrease;
   if (std::string why; !stopping.IsValid(&why)) throw UsageError(why);
+  if (o.frames.empty()) return RunEngine(o, stopping, problem, options_json);
+  FrameOptions frame_options;
+  frame_options.dir = o.frames;
+  frame_options.every = o.every;
+  frame_options.text = ProvenanceText(CollectProvenance({o.in, std::nullopt, o.command_line}));
+  frame_options.text["engine"] = o.engine;
+  if (std::string why; !frame_options.IsValid(&why)) throw UsageError(why);
+  FrameWriter frames(frame_options, FrameBounds(*problem));  // the start's bounds: the frames do not jump
+  stopping.observer = [&](const TracePoint& t) { frames.Observe(*problem, t); };
+  IterativeSummary summary = RunEngine(o, stopping, problem, options_json);
+  frames.Finish(*problem, summary.trace.back());
+  (*options_json)["frames"] = {{"dir", o.frames}, {"every", o.every}, {"written", frames.frames()}};
+  Progress("loopbench solve: wrote " + std::to_string(frames.frames()) + " frames into " + o.frames);
+  return summary;
+}
+
+IterativeSummary RunEngine(const SolveCommandOptions& o, const StoppingRule& stopping, Problem2D* problem,
+                           nlohmann::json* options_json) {
   if (o.engine == "sgd") {
     if (problem->GaugePoses().size() > 1 || !problem->fixed_points.empty()) {
       throw UsageError("engine 'sgd' needs a gauge of one pose; " + o.in + " fixes several vertices");

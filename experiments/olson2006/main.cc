@@ -28,6 +28,10 @@ int main(int argc, char** argv) {
   app.add_option("--scale-iterations", o.scale_iterations, "SGD passes for the scale run")
       ->capture_default_str();
   app.add_option("--out", o.out_dir, "Output directory")->capture_default_str();
+  app.add_option("--frames", o.frames_dir,
+                 "Write SGD's map frames on the generated world into this directory");
+  app.add_option("--every", o.frames_every, "With --frames: a frame every N SGD iterations (and the last)")
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -15,6 +15,7 @@
 #include "loopbench/io/format.h"
 #include "loopbench/model/chi2.h"
 #include "loopbench/model/input_error.h"
+#include "loopbench/plots/frames.h"
 #include "loopbench/relax/gauss_seidel.h"
 #include "loopbench/relax/mlr.h"
 #include "loopbench/report/provenance.h"
@@ -56,15 +57,26 @@ double AlignedRmsError(const Problem2D& p, const std::vector<SE2>& truth) {
   return std::sqrt(sum / static_cast<double>(n));
 }
 
+// The next 1, 2 or 5 times a power of ten seconds after `t`.
+double NextRoundSeconds(double t) {
+  for (int exponent = -3;; ++exponent)
+    for (double mantissa : {1.0, 2.0, 5.0})
+      if (const double budget = mantissa * std::pow(10.0, exponent); budget > t) return budget;
+}
+
 // The trace thinned to about 20 points per decade of iterations (and the last), so that a 20 s run of
-// Gauss-Seidel (tens of thousands of sweeps) stays a small file. Times to levels use the full trace.
+// Gauss-Seidel (tens of thousands of sweeps) stays a small file; also kept: the first row at or past each
+// round time (1, 2, 5 x 10^k s), the state a run with that time budget would stop in (the figures' panels
+// at equal time budgets). Times to levels use the full trace.
 json ThinTrace(const json& trace) {
   json thin = json::array();
-  double next = 0.0;
+  double next = 0.0, next_seconds = 1e-3;
   for (size_t i = 0; i < trace.size(); ++i) {
-    if (static_cast<double>(i) >= next || i + 1 == trace.size()) {
+    const double seconds = trace[i]["seconds"].get<double>();
+    if (static_cast<double>(i) >= next || seconds >= next_seconds || i + 1 == trace.size()) {
       thin.push_back(trace[i]);
       next = std::max(next + 1.0, std::floor(static_cast<double>(i) * 1.122));  // 10^(1/20)
+      next_seconds = NextRoundSeconds(seconds);
     }
   }
   return thin;
@@ -137,7 +149,26 @@ json Compare(const Input& in, const Options& o) {
     SgdOptions sgd;
     sgd.stopping = stopping;
     sgd.stopping.max_iterations = o.max_sgd_iterations;
-    record("sgd", SolveSgd(sgd, &p), p);
+    std::optional<FrameWriter> frames;
+    Problem2D truth;
+    if (!o.frames_dir.empty() && !in.truth.empty()) {  // the generated world
+      truth = in.problem;
+      for (size_t i = 0; i < truth.poses.size(); ++i) truth.poses[i].estimate = in.truth[i];
+      FrameOptions f;
+      f.dir = o.frames_dir;
+      f.every = o.frames_every;
+      f.text = ProvenanceText(CollectProvenance({in.path, in.seed, o.command_line}));
+      f.text["engine"] = "sgd";
+      f.text["Caption"] = "SGD on " + in.name + " (ground truth in light green)";
+      frames.emplace(f, FrameBounds(p, &truth), &truth);
+      sgd.stopping.observer = [&](const TracePoint& t) { frames->Observe(p, t); };
+    }
+    const IterativeSummary s = SolveSgd(sgd, &p);
+    if (frames) frames->Finish(p, s.trace.back());
+    record("sgd", s, p);
+    if (frames)
+      engines["sgd"]["frames"] = {
+          {"dir", o.frames_dir}, {"every", o.frames_every}, {"written", frames->frames()}};
   }
   result["engines"] = engines;
   if (!in.truth.empty()) {
@@ -264,6 +295,7 @@ bool Options::IsValid(std::string* error) const {
   if (!(seconds_per_engine > 0)) return fail("seconds_per_engine must be positive");
   if (poor_sgd_iterations < 0 || ceres_max_iterations < 1) return fail("iteration counts must be positive");
   if (out_dir.empty()) return fail("out_dir must be given");
+  if (frames_every < 1) return fail("frames_every must be at least 1");
   return true;
 }
 
@@ -281,7 +313,9 @@ json ToJson(const Options& o) {
           {"ceres_max_iterations", o.ceres_max_iterations},
           {"scale_poses", o.scale_poses},
           {"scale_iterations", o.scale_iterations},
-          {"out_dir", o.out_dir}};
+          {"out_dir", o.out_dir},
+          {"frames_dir", o.frames_dir},
+          {"frames_every", o.frames_every}};
 }
 
 std::string Run(const Options& o) {

@@ -3,7 +3,8 @@
 // experiments/olson2006: Olson, Leonard & Teller, ICRA 2006, reproduced. (1) Gauss-Seidel, multi-level
 // relaxation and SGD from the dead-reckoning estimate on the generated 3500-pose Manhattan world and on
 // files given by path: chi2 against time and iteration, the time each needs to reach 10x, 2x and 1.1x chi2*
-// (Ceres' optimum), position error against ground truth where it exists. (2) Poor initial estimates: Ceres
+// (Ceres' optimum), position error against ground truth where it exists; optionally video frames of SGD on
+// the generated world. (2) Poor initial estimates: Ceres
 // from dead reckoning, SGD, and SGD followed by Ceres, on worlds with extra rotation noise and on files.
 // The Options struct is the experiment's whole configuration and is echoed into every result JSON.
 
@@ -29,6 +30,10 @@ struct Options {
   int scale_poses = 0;                  // part (3), 0 to skip: SGD on a Manhattan world this large
   int scale_iterations = 3;             // part (3): SGD passes, for seconds per iteration
   std::string out_dir = "results/olson2006";
+  // Video frames of SGD on the generated world (ground truth drawn under it), or "" for none: see
+  // plots/frames.h. Drawing costs wall time but not the engines' reported time.
+  std::string frames_dir;
+  int frames_every = 1;
   std::string command_line;
 
   bool IsValid(std::string* error) const;

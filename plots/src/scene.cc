@@ -85,7 +85,7 @@ Bounds SceneBounds(const MapScene& scene) {
 }
 
 Image DrawMap(const MapScene& scene, Renderer& r, const DrawMapOptions& o, MapLegend* legend) {
-  const Bounds world = FitBounds(SceneBounds(scene), o.width, o.height, o.margin_px);
+  const Bounds world = FitBounds(o.content ? *o.content : SceneBounds(scene), o.width, o.height, o.margin_px);
   const double metres_per_pixel = world.width() / o.width;
   const float k = o.line_scale;
   r.Begin(o.width, o.height, world, palette::kBackground);

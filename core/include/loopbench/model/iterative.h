@@ -3,11 +3,14 @@
 // What every iterative batch engine (SGD, Gauss-Seidel, MLR) shares: a stopping rule, a per-iteration trace
 // and a summary, so that experiments and reports compare like with like.
 
+#include <functional>
 #include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
 namespace loopbench {
+
+struct TracePoint;
 
 struct StoppingRule {
   // Stop after this many iterations (sweeps, cycles, passes).
@@ -17,6 +20,10 @@ struct StoppingRule {
   // Stop when an iteration lowers chi2 by less than this fraction of the previous chi2 (0: never). Needs
   // chi2 each iteration, which is evaluated outside the timed part.
   double relative_decrease = 0.0;
+  // Not a stopping criterion, but carried here so that every engine passes it on unchanged: called with
+  // the start's trace row and after each iteration's, outside the timed part, while the engine's problem
+  // holds that iteration's estimate (video frames, snapshots at a time budget). Empty: not called.
+  std::function<void(const TracePoint&)> observer;
 
   bool IsValid(std::string* error) const;
 };

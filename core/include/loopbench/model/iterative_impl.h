@@ -14,6 +14,7 @@ IterativeSummary RunIterations(const std::string& engine, const StoppingRule& ru
   s.engine = engine;
   s.initial_chi2 = s.final_chi2 = chi2();
   s.trace.push_back({0, 0.0, s.initial_chi2});
+  if (rule.observer) rule.observer(s.trace.back());
   s.stop_reason = "max_iterations";
   double previous = s.initial_chi2;
   while (s.iterations < rule.max_iterations) {
@@ -23,6 +24,7 @@ IterativeSummary RunIterations(const std::string& engine, const StoppingRule& ru
     ++s.iterations;
     s.final_chi2 = chi2();
     s.trace.push_back({s.iterations, s.seconds, s.final_chi2});
+    if (rule.observer) rule.observer(s.trace.back());
     // Converged: chi2 went down, by less than the stated fraction (an increase is not convergence).
     if (rule.relative_decrease > 0.0 && s.final_chi2 <= previous &&
         previous - s.final_chi2 < rule.relative_decrease * previous) {

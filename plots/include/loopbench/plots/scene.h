@@ -19,6 +19,7 @@
 // Drawn bottom to top in that order. The caption is not drawn (no font dependency); see renderer.h.
 
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -64,6 +65,9 @@ struct DrawMapOptions {
   double ellipse_sigma = 1.0;
   // Scales every line width and dot size (e.g. 2 for a 4096-pixel figure).
   float line_scale = 1.0f;
+  // The world to fit into the image (margins added as for the scene's own bounds) instead of the scene's
+  // bounds: the same for every frame of a video or every panel of a figure. What lies outside is clipped.
+  std::optional<Bounds> content;
 };
 
 // What DrawMap chose, for the PNG's text chunks.
