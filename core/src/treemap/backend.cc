@@ -281,6 +281,7 @@ void Treemap::ComputeLists(int node) {
   }
   n.lists_valid = true;
   ++list_updates_;
+  bookkeeping_spent_ += options_.cost.Bookkeeping(n.stacked_variables);
   if (recording_) touched_.push_back(node);
   if (!evaluating_) Enqueue(node);
 }

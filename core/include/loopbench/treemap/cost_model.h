@@ -14,10 +14,12 @@ struct TreemapCostModel {
   // cores, g++ 12 -O3, Eigen 3.4 HouseholderQR): c(16) = 4.7 us, c(32) = 23 us, c(64) = 135 us, about 5x
   // faster than the original's fit (treemap.md §1.3). experiments/treemap_building records a fresh fit.
   double c0 = 4.51e-7, c1 = 2.01e-8, c2 = 9.80e-9, c3 = 3.545e-10;
-  // Modelled seconds per node list recomputation, the optimiser's budget currency (measured here, as the
-  // original measured its 3.8 us).
-  double bookkeeping = 1.0e-6;
+  // Modelled seconds of one node list recomputation over n stacked variables, b0 + b1 n: the optimiser's
+  // budget currency (the original charged a flat 3.8 us). Measured here: about 0.7 us per recomputation on
+  // the building (lists of ~30), about 5 us on M3500 (lists of ~200).
+  double bookkeeping = 0.3e-6, bookkeeping_per_variable = 0.02e-6;
   double operator()(int n) const { return c0 + n * (c1 + n * (c2 + n * c3)); }
+  double Bookkeeping(int n) const { return bookkeeping + n * bookkeeping_per_variable; }
 };
 
 struct QrTiming {
