@@ -90,6 +90,10 @@ class GateTest(unittest.TestCase):
         new = self.write("new.json", document({"BM_Sgd/iterations:50": (new_times, new_counters)}, **new_context))
         return base, new
 
+    def pair_with(self, base_counters, new_counters):
+        base = self.write("base.json", document({"BM_X": (BASE_TIMES, base_counters)}))
+        return base, self.write("new.json", document({"BM_X": (BASE_TIMES, new_counters)}))
+
     def test_identical_runs_pass(self):
         code, out = self.gate(*self.pair())
         self.assertEqual(code, 0, out)
@@ -110,6 +114,16 @@ class GateTest(unittest.TestCase):
         self.assertEqual(code, 1, out)
         self.assertIn("final_chi2", out)
         self.assertIn("tolerance rel 1e-06", out)
+
+    def test_memory_counters_tolerate_two_percent_but_not_from_zero(self):
+        base = dict(COUNTERS, memory_bytes=100000.0, alloc_count=0.0)
+        self.assertEqual(self.gate(*self.pair_with(base, dict(base, memory_bytes=101000.0)))[0], 0)
+        code, out = self.gate(*self.pair_with(base, dict(base, memory_bytes=103000.0)))
+        self.assertEqual(code, 1, out)
+        self.assertIn("memory_bytes: 100000 -> 103000 (+3%, tolerance rel 0.02)", out)
+        code, out = self.gate(*self.pair_with(base, dict(base, alloc_count=1.0)))
+        self.assertEqual(code, 1, out)
+        self.assertIn("alloc_count: 0 -> 1", out)
 
     def test_missing_counter_fails_and_new_counter_warns(self):
         changed = {k: v for k, v in COUNTERS.items() if k != "qr_count"}
