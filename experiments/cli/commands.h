@@ -34,7 +34,7 @@ struct SolveCommandOptions {
   int window = 3;                  // treemap: leaves kept relinearisable
   bool sparsify = false;           // treemap: pose sparsification
   int relinearize = 0;             // treemap: Gauss-Newton passes after the last step
-  bool keep_poses = false;         // treemap: never marginalise poses (default: landmark odometry files do)
+  bool marginalize_poses = false;  // treemap: let joins drop old poses (the original's memory behaviour)
   bool polish = false;             // run ceres from the engine's result
   std::string frames;              // iterative engines: write map frames (PNG) into this directory
   int every = 1;                   // a frame every this many iterations (and the last)

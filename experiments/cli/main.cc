@@ -68,8 +68,8 @@ int main(int argc, char** argv) {
       ->add_option("--relinearize", solve.relinearize, "treemap: Gauss-Newton passes after the last step")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  solve_cmd->add_flag("--keep-poses", solve.keep_poses,
-                      "treemap: keep every pose (landmark files otherwise let joins marginalise old ones)");
+  solve_cmd->add_flag("--marginalize-poses", solve.marginalize_poses,
+                      "treemap, landmark files: let joins drop old poses (they keep their last estimate)");
   solve_cmd->add_flag("--polish", solve.polish, "Run Ceres from the engine's result");
   solve_cmd->add_option("--frames", solve.frames,
                         "Iterative engines: write map frames DIR/frame_00000.png, ... (for loopbench video)");
@@ -181,7 +181,7 @@ int main(int argc, char** argv) {
     const bool treemap = solve.engine == "treemap";
     auto applies = [&](const std::string& option) {
       if (option == "--window" || option == "--sparsify" || option == "--relinearize" ||
-          option == "--keep-poses")
+          option == "--marginalize-poses")
         return treemap;
       if (option == "--init") return !treemap;  // treemap linearises incrementally from the first pose
       if (treemap) return option == "--trace";
@@ -195,7 +195,7 @@ int main(int argc, char** argv) {
     }
     for (const char* option : {"--iterations", "--seconds", "--trace", "--polish", "--relative-decrease",
                                "--order", "--seed", "--max-iterations", "--threads", "--frames", "--every",
-                               "--init", "--window", "--sparsify", "--relinearize", "--keep-poses"}) {
+                               "--init", "--window", "--sparsify", "--relinearize", "--marginalize-poses"}) {
       if (solve_cmd->count(option) > 0 && !applies(option)) {
         std::cerr << "loopbench: usage error: " << option << " does not apply to --engine " << solve.engine
                   << (std::string(option) == "--max-iterations" ? " without --polish" : "") << "\n";

@@ -101,7 +101,10 @@ void RunTreemap(const SolveCommandOptions& o, Problem2D* problem, nlohmann::json
   options.driver.window = o.window;
   options.driver.sparsify = o.sparsify;
   options.final_relinearizations = o.relinearize;
-  if (o.keep_poses) options.marginalize = TreemapSolveOptions::Marginalize::kNo;
+  // Every pose keeps a live estimate unless asked: --out then writes the optimum of the final
+  // linearisation and final_chi2 means what it says.
+  options.marginalize = o.marginalize_poses ? TreemapSolveOptions::Marginalize::kAuto
+                                            : TreemapSolveOptions::Marginalize::kNo;
   if (std::string why; !options.IsValid(&why)) throw UsageError(why);
   const TreemapSummary summary = SolveTreemap(options, problem);
   Progress(summary.BriefReport());
