@@ -16,6 +16,7 @@ add_library(loopbench_core STATIC
   src/treemap/backend.cc
   src/treemap/backend_solve.cc
   src/treemap/backend_optimize.cc
+  src/treemap/backend_join.cc
   src/treemap/cost_model.cc
   src/treemap/dense_reference.cc
   src/treemap/linearize.cc

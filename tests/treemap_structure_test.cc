@@ -147,7 +147,8 @@ TEST_P(TreemapStructure, MatchesTheEquivalentDenseProblemAfterMovesJoinsAndSpars
       if (dead.count(v)) {
         ASSERT_TRUE(v >= x.size() || std::isnan(x[v])) << "dropped variable " << v << " after op " << op;
       } else {
-        ASSERT_NEAR(x[v], expected[v], 1e-9 * (1.0 + std::abs(expected[v]))) << "variable " << v << " op " << op;
+        ASSERT_NEAR(x[v], expected[v], 1e-9 * (1.0 + std::abs(expected[v])))
+            << "variable " << v << " op " << op;
       }
     }
   };
@@ -187,7 +188,8 @@ TEST_P(TreemapStructure, MatchesTheEquivalentDenseProblemAfterMovesJoinsAndSpars
       std::vector<int> candidates;
       for (int v = 0; v < n; ++v) {
         const std::vector<int> users = t.LeavesUsing(v);
-        if (!dead.count(v) && std::all_of(users.begin(), users.end(), [&](int id) { return reference.count(id); })) {
+        if (!dead.count(v) &&
+            std::all_of(users.begin(), users.end(), [&](int id) { return reference.count(id); })) {
           candidates.push_back(v);
         }
       }

@@ -1,5 +1,5 @@
-// The structural half of the treemap backend: the HTP optimiser (treemap.md §1.7, §1.8), joining with
-// permanent marginalisation (§1.9) and sparsification (§1.10).
+// The treemap backend's HTP optimiser (treemap.md §1.7, §1.8): insertion, Kernighan-Lin runs of subtree
+// moves, and the joins it makes by itself. Joining and sparsification proper live in backend_join.cc.
 //
 // Moves are evaluated for real: MoveSubtree() relinks the tree and clears only the bookkeeping flags of the
 // two changed paths, RefreshLists() recomputes those lists and costs (no floating point), UndoMove()
@@ -13,7 +13,6 @@
 // siblings halved the peak height (51 -> 21) and lowered the final worst-case cost by 12 %; deeper searches
 // did not pay for themselves.
 
-#include <Eigen/QR>
 #include <algorithm>
 #include <limits>
 #include <stdexcept>
@@ -42,32 +41,6 @@ int SharedCount(const std::vector<std::pair<int, int>>& a, const std::vector<std
     }
   }
   return shared;
-}
-
-// Rows [a | b] over `columns` with the first `drop` columns marginalised out: the rows of Q^T [a | b] that
-// are orthogonal to the dropped columns' range (rank-revealing, so an undetermined dropped variable takes
-// no information with it), compressed to a triangle.
-TreemapLeaf Marginalize(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, const std::vector<int>& columns,
-                        int drop) {
-  const Eigen::Index keep_cols = static_cast<Eigen::Index>(columns.size()) - drop;
-  Eigen::MatrixXd rest(a.rows(), keep_cols + 1);
-  rest << a.rightCols(keep_cols), b;
-  if (drop > 0 && a.rows() > 0) {
-    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a.leftCols(drop));
-    const Eigen::Index rank = qr.rank();
-    rest = (qr.householderQ().transpose() * rest).bottomRows(a.rows() - rank).eval();
-  }
-  const Eigen::Index kept = std::min<Eigen::Index>(rest.rows(), keep_cols + 1);
-  Eigen::MatrixXd r = Eigen::MatrixXd::Zero(kept, keep_cols + 1);
-  if (kept > 0) {
-    const Eigen::HouseholderQR<Eigen::MatrixXd> qr(rest);
-    r = qr.matrixQR().topRows(kept).triangularView<Eigen::Upper>();
-  }
-  TreemapLeaf leaf;
-  leaf.variables.assign(columns.begin() + drop, columns.end());
-  leaf.a = r.leftCols(keep_cols);
-  leaf.b = r.col(keep_cols);
-  return leaf;
 }
 
 }  // namespace
@@ -323,141 +296,6 @@ void Treemap::Optimize() {
     }
   }
   if (options_.sparsification && !finished.empty()) options_.sparsification(*this, finished);
-}
-
-// Frees every node of node's subtree and puts a new leaf in its place.
-int Treemap::ReplaceByLeaf(int node, TreemapLeaf leaf) {
-  const int parent = nodes_[node].parent;
-  const int side = parent >= 0 && nodes_[parent].child[1] == node ? 1 : 0;
-  const int removed_leaves = nodes_[node].leaf_count;
-  std::vector<int> stack = {node};
-  while (!stack.empty()) {
-    const int n = stack.back();
-    stack.pop_back();
-    if (nodes_[n].IsLeaf()) {
-      leaf_node_[nodes_[n].leaf_id] = -1;
-    } else {
-      stack.insert(stack.end(), nodes_[n].child, nodes_[n].child + 2);
-    }
-    FreeNode(n);
-  }
-  const int fresh = NewNode();
-  const int id = static_cast<int>(leaf_node_.size());
-  leaf_node_.push_back(fresh);
-  nodes_[fresh].leaf_id = id;
-  nodes_[fresh].leaf = std::move(leaf);
-  nodes_[fresh].leaf_count = 1;
-  Link(parent, side, fresh);
-  AddLeafCount(parent, 1 - removed_leaves);
-  leaves_ += 1 - removed_leaves;
-  Invalidate(fresh);
-  RefreshLists();
-  return id;
-}
-
-int Treemap::JoinSubtree(int node) {
-  if (node < 0 || node >= static_cast<int>(nodes_.size()) || nodes_[node].leaf_count == 0) {
-    throw std::invalid_argument("treemap: JoinSubtree of a node that does not exist");
-  }
-  std::vector<int> leaves, stack = {node};
-  while (!stack.empty()) {
-    const int n = stack.back();
-    stack.pop_back();
-    if (nodes_[n].IsLeaf()) {
-      if (!nodes_[n].integrable) {
-        throw std::invalid_argument("treemap: leaf " + std::to_string(nodes_[n].leaf_id) + " cannot be joined");
-      }
-      leaves.push_back(n);
-    } else {
-      stack.insert(stack.end(), nodes_[n].child, nodes_[n].child + 2);
-    }
-  }
-  // Columns: the variables to drop (marginalisable, no user outside), then the rest in first appearance.
-  std::vector<int> order;
-  std::vector<std::pair<int, int>> inside;  // (variable, users inside), sorted
-  Eigen::Index rows = 0;
-  for (int n : leaves) {
-    rows += nodes_[n].leaf.a.rows();
-    for (int v : nodes_[n].leaf.variables) {
-      auto it = std::lower_bound(inside.begin(), inside.end(), std::make_pair(v, 0));
-      if (it != inside.end() && it->first == v) {
-        ++it->second;
-      } else {
-        inside.insert(it, {v, 1});
-        order.push_back(v);
-      }
-    }
-  }
-  auto users_inside = [&](int v) { return std::lower_bound(inside.begin(), inside.end(), std::make_pair(v, 0))->second; };
-  auto dropped = [&](int v) { return marginalizable_[v] && users_inside(v) == total_[v]; };
-  std::stable_partition(order.begin(), order.end(), dropped);
-  const int drop = static_cast<int>(std::count_if(order.begin(), order.end(), dropped));
-  std::vector<int> column(total_.size(), -1);
-  for (size_t j = 0; j < order.size(); ++j) column[order[j]] = static_cast<int>(j);
-  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(rows, static_cast<Eigen::Index>(order.size()));
-  Eigen::VectorXd b(rows);
-  Eigen::Index row = 0;
-  for (int n : leaves) {
-    const TreemapLeaf& leaf = nodes_[n].leaf;
-    for (size_t j = 0; j < leaf.variables.size(); ++j) {
-      a.block(row, column[leaf.variables[j]], leaf.a.rows(), 1) = leaf.a.col(static_cast<Eigen::Index>(j));
-    }
-    b.segment(row, leaf.b.size()) = leaf.b;
-    row += leaf.a.rows();
-  }
-  TreemapLeaf joined = Marginalize(a, b, order, drop);
-  for (const auto& [v, users] : inside) {
-    if (dropped(v)) {
-      total_[v] = 0;
-      elim_node_[v] = -1;
-    } else {
-      total_[v] -= users - 1;
-    }
-  }
-  ++joins_;
-  marginalized_ += drop;
-  return ReplaceByLeaf(node, std::move(joined));
-}
-
-void Treemap::SparsifyOut(const std::vector<int>& variables) {
-  std::vector<int> split = variables;
-  std::sort(split.begin(), split.end());
-  split.erase(std::unique(split.begin(), split.end()), split.end());
-  std::vector<int> leaf_ids;
-  for (int v : split) {
-    if (UseCount(v) == 0) throw std::invalid_argument("treemap: SparsifyOut of unused variable " + std::to_string(v));
-    for (int id : LeavesUsing(v)) leaf_ids.push_back(id);
-  }
-  std::sort(leaf_ids.begin(), leaf_ids.end());
-  leaf_ids.erase(std::unique(leaf_ids.begin(), leaf_ids.end()), leaf_ids.end());
-  for (int id : leaf_ids) {
-    if (!nodes_[leaf_node_[id]].integrable) {
-      throw std::invalid_argument("treemap: leaf " + std::to_string(id) + " cannot be sparsified");
-    }
-  }
-  auto is_split = [&](int v) { return std::binary_search(split.begin(), split.end(), v); };
-  for (int id : leaf_ids) {
-    const int node = leaf_node_[id];
-    const TreemapLeaf& leaf = nodes_[node].leaf;
-    std::vector<Eigen::Index> perm(leaf.variables.size());
-    for (size_t j = 0; j < perm.size(); ++j) perm[j] = static_cast<Eigen::Index>(j);
-    std::stable_partition(perm.begin(), perm.end(), [&](Eigen::Index j) { return is_split(leaf.variables[j]); });
-    std::vector<int> columns;
-    Eigen::MatrixXd a(leaf.a.rows(), leaf.a.cols());
-    for (size_t j = 0; j < perm.size(); ++j) {
-      columns.push_back(leaf.variables[perm[j]]);
-      a.col(static_cast<Eigen::Index>(j)) = leaf.a.col(perm[j]);
-    }
-    const int drop = static_cast<int>(std::count_if(columns.begin(), columns.end(), is_split));
-    nodes_[node].leaf = Marginalize(a, leaf.b, columns, drop);
-    Invalidate(node);
-  }
-  for (int v : split) {
-    total_[v] = 0;
-    elim_node_[v] = -1;
-  }
-  sparsified_ += static_cast<std::int64_t>(split.size());
-  RefreshLists();
 }
 
 }  // namespace loopbench

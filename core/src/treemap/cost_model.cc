@@ -26,7 +26,8 @@ std::vector<QrTiming> MeasureQrTimes(const std::vector<int>& sizes, int repetiti
         const Eigen::HouseholderQR<Eigen::MatrixXd> qr(block);
         sink += qr.matrixQR()(0, 0);
       }
-      seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / inner);
+      seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() /
+                        inner);
     }
     std::nth_element(seconds.begin(), seconds.begin() + repetitions / 2, seconds.end());
     timings.push_back({n, seconds[repetitions / 2] + 0.0 * sink});

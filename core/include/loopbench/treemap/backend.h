@@ -50,7 +50,6 @@ struct TreemapLeaf {
 
 class Treemap;
 
-
 struct TreemapOptions {
   enum class Insertion {
     // Descend from the root into the child with fewer leaves and pair the new leaf with the leaf reached:
@@ -154,7 +153,7 @@ class Treemap {
   std::pair<int, int> Children(int node) const;
   int EliminationNode(int variable) const;  // -1 for a variable no leaf uses
   int Depth(int node) const;
-  std::vector<int> LeafIds() const;  // live leaves in increasing id order
+  std::vector<int> LeafIds() const;                  // live leaves in increasing id order
   std::vector<int> LeavesUsing(int variable) const;  // leaf ids, increasing; empty for an unknown id
   // Modelled worst-case update cost of a node's subtree (§1.3); of the root when node < 0.
   double WorstCaseCost(int node = -1) const;
@@ -174,8 +173,8 @@ class Treemap {
     std::vector<int> eliminated;              // column order
     std::vector<std::pair<int, int>> passed;  // (variable, leaf count in this subtree), sorted by id
     int stacked_variables = 0;
-    double update_cost = 0.0;      // c(stacked_variables)
-    double worst_cost = 0.0;       // update_cost + max over the children's worst_cost (§1.3)
+    double update_cost = 0.0;     // c(stacked_variables)
+    double worst_cost = 0.0;      // update_cost + max over the children's worst_cost (§1.3)
     Eigen::MatrixXd conditional;  // [R_ee R_ep | d_e], eliminated.size() rows when full rank
     Eigen::MatrixXd marginal;     // [R_pp | d_p] over the passed variables in sorted order
     double scale = 0.0;           // norm of the stacked block, for the rank test
@@ -218,19 +217,19 @@ class Treemap {
   std::vector<int> free_nodes_;
   int root_ = -1;
   int leaves_ = 0;
-  std::vector<int> leaf_node_;  // leaf id -> node index, -1 once removed
-  std::vector<int> total_;      // variable -> number of leaves using it
-  std::vector<int> elim_node_;  // variable -> node that eliminates it
+  std::vector<int> leaf_node_;        // leaf id -> node index, -1 once removed
+  std::vector<int> total_;            // variable -> number of leaves using it
+  std::vector<int> elim_node_;        // variable -> node that eliminates it
   std::vector<char> marginalizable_;  // variable -> may be dropped by a join
-  std::vector<char> mark_;      // per-node scratch, all zero between calls
-  std::deque<int> queue_;       // nodes to optimise, FIFO
-  std::vector<int> touched_;    // nodes whose lists were recomputed while recording_
+  std::vector<char> mark_;            // per-node scratch, all zero between calls
+  std::deque<int> queue_;             // nodes to optimise, FIFO
+  std::vector<int> touched_;          // nodes whose lists were recomputed while recording_
   bool recording_ = false;
-  bool evaluating_ = false;     // tentative moves: no queueing
-  int scope_ = -1;              // during a KL run: its lca, above which bookkeeping is left alone
+  bool evaluating_ = false;  // tentative moves: no queueing
+  int scope_ = -1;           // during a KL run: its lca, above which bookkeeping is left alone
   std::int64_t list_updates_ = 0;
   double bookkeeping_spent_ = 0.0;  // modelled seconds of list recomputation since construction
-  std::vector<int> finished_;   // nodes the optimiser marked optimised in this Optimize() call
+  std::vector<int> finished_;       // nodes the optimiser marked optimised in this Optimize() call
   std::int64_t kl_runs_ = 0, moves_ = 0, joins_ = 0, marginalized_ = 0, sparsified_ = 0;
   std::int64_t qr_count_ = 0;
   std::int64_t back_substitutions_ = 0;
