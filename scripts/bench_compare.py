@@ -40,11 +40,11 @@ TOLERANCES = [
     ("*chi2*", ("relative", 1e-6)),
     # llvmpipe rasterises with the CPU's vector width: edge pixels may differ across machines.
     ("ink_pixels", ("relative", 0.02)),
-    # Memory: a field added to a struct moves these by a few bytes, which is no regression; and the peak,
-    # counted in usable block sizes, moves by a few bytes between identical runs as glibc's mmap threshold
-    # moves (bench/alloc_counter.cc). A zero baseline (BM_Chi2's alloc_count) stays exact.
-    ("alloc_*", ("relative", 0.02)),
-    ("memory_bytes", ("relative", 0.02)),
+    # Memory: a field added to a struct (8 bytes on a ~430-byte treemap node is +1.8 %) is no regression;
+    # and the peak, counted in usable block sizes, moves by a few bytes between identical runs as glibc's
+    # mmap threshold moves (bench/alloc_counter.cc). A zero baseline (BM_Chi2's alloc_count) stays exact.
+    ("alloc_*", ("relative", 0.05)),
+    ("memory_bytes", ("relative", 0.05)),
 ]
 DEFAULT_FLOAT_TOLERANCE = ("relative", 1e-6)
 

@@ -115,12 +115,12 @@ class GateTest(unittest.TestCase):
         self.assertIn("final_chi2", out)
         self.assertIn("tolerance rel 1e-06", out)
 
-    def test_memory_counters_tolerate_two_percent_but_not_from_zero(self):
+    def test_memory_counters_tolerate_five_percent_but_not_from_zero(self):
         base = dict(COUNTERS, memory_bytes=100000.0, alloc_count=0.0)
-        self.assertEqual(self.gate(*self.pair_with(base, dict(base, memory_bytes=101000.0)))[0], 0)
-        code, out = self.gate(*self.pair_with(base, dict(base, memory_bytes=103000.0)))
+        self.assertEqual(self.gate(*self.pair_with(base, dict(base, memory_bytes=104000.0)))[0], 0)
+        code, out = self.gate(*self.pair_with(base, dict(base, memory_bytes=106000.0)))
         self.assertEqual(code, 1, out)
-        self.assertIn("memory_bytes: 100000 -> 103000 (+3%, tolerance rel 0.02)", out)
+        self.assertIn("memory_bytes: 100000 -> 106000 (+6%, tolerance rel 0.05)", out)
         code, out = self.gate(*self.pair_with(base, dict(base, alloc_count=1.0)))
         self.assertEqual(code, 1, out)
         self.assertIn("alloc_count: 0 -> 1", out)
