@@ -1,0 +1,61 @@
+// treemap_building: treemap on the 29-room building, three variants. See treemap_building.h.
+
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "loopbench/model/input_error.h"
+#include "treemap_building.h"
+
+int main(int argc, char** argv) {
+  namespace ex = loopbench::treemap_building;
+  ex::Options o;
+  for (int i = 0; i < argc; ++i) o.command_line.append(i ? " " : "").append(argv[i]);
+  CLI::App app{
+      "Treemap on the generated 29-room building (or --in FILE): exact, default (poses marginalised) and\n"
+      "sparsified runs; per-step series, totals, k, memory; accuracy against Ceres on the same leaves, "
+      "Ceres'\n"
+      "nonlinear optimum and the ground truth. Writes JSON and summary.md under --out; prints the summary."};
+  app.add_option("--seed", o.seed, "Seed of the generated building")->capture_default_str();
+  app.add_option("--in", o.in, "Landmark file (g2o) instead of the generated building");
+  app.add_option("--truth", o.truth, "Its ground truth (same vertices, true estimates)");
+  app.add_option("--out", o.out_dir, "Output directory")->capture_default_str();
+  app.add_option("--window", o.window, "Relinearised leaves")->capture_default_str();
+  app.add_option("--sparsification-distance", o.sparsification_distance,
+                 "Path length (m) behind the robot before a pose may be sparsified")
+      ->capture_default_str();
+  app.add_option("--repetitions", o.repetitions, "Runs per variant (per-step times are medians)")
+      ->capture_default_str();
+  app.add_option("--relinearize", o.exact_relinearizations,
+                 "Gauss-Newton passes after the exact variant's run")
+      ->capture_default_str();
+  app.add_option("--series-every", o.series_every, "Keep every N-th step in the JSON series")
+      ->capture_default_str();
+  app.add_option("--variants", o.variants, "Variants to run: exact, default, sparsified")
+      ->delimiter(',')
+      ->capture_default_str();
+  bool no_optimum = false, no_fit = false;
+  app.add_flag("--no-optimum", no_optimum, "Skip Ceres' nonlinear optimum (and the comparisons with it)");
+  app.add_flag("--no-cost-fit", no_fit, "Skip timing this machine's QRs for the cost model");
+  app.add_flag("--maps", o.write_maps, "Also write each variant's final estimate as <variant>.g2o");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  o.nonlinear_optimum = !no_optimum;
+  o.fit_cost_model = !no_fit;
+  if (std::string why; !o.IsValid(&why)) {
+    std::cerr << "treemap_building: " << why << "\n";
+    return 2;
+  }
+  try {
+    std::cout << ex::Run(o);
+  } catch (const loopbench::InputError& e) {
+    std::cerr << "treemap_building: error: " << e.what() << "\n";
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << "treemap_building: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,141 @@
+#include "summary.h"
+
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace loopbench::treemap_building {
+namespace {
+
+using nlohmann::json;
+
+// The value at a JSON pointer ("/a/b"), or null.
+const json& Get(const json& j, const char* pointer) {
+  static const json null;
+  const json::json_pointer p(pointer);
+  return j.contains(p) ? j.at(p) : null;
+}
+
+std::string Number(const json& v, const char* format) {
+  if (v.is_null()) return "—";
+  if (v.is_boolean()) return v.get<bool>() ? "yes" : "no";
+  char text[64];
+  std::snprintf(text, sizeof(text), format, v.get<double>());
+  return text;
+}
+
+}  // namespace
+
+std::string SummaryMarkdown(const json& building, const std::vector<json>& variants) {
+  std::ostringstream md;
+  md << "# Treemap on the building (" << building["input"].get<std::string>() << ")\n\n"
+     << "Written by experiments/treemap_building; numbers from building.json and "
+        "{exact,default,sparsified}.json "
+        "in this directory.\n\n";
+  md << "| | seed (DLR, slides) |";
+  for (const json& v : variants) md << " " << v["variant"].get<std::string>() << " |";
+  md << "\n|---|---|";
+  for (size_t i = 0; i < variants.size(); ++i) md << "---|";
+  md << "\n";
+  const json& seed = building["seed_numbers"];
+  const json& counts = building["counts"];
+  auto world_row = [&](const char* label, const char* key) {
+    md << "| " << label << " | " << seed[key].dump() << " |";
+    for (size_t i = 0; i < variants.size(); ++i) md << " " << counts[key].dump() << " |";
+    md << "\n";
+  };
+  world_row("n (landmarks)", "n_landmarks");
+  world_row("m (measurement rows, 2 per observation)", "m_measurement_rows");
+  world_row("p (steps)", "p_steps");
+  struct Row {
+    const char* label;
+    const char* pointer;
+    const char* format;
+    double scale;
+  };
+  const Row rows[] = {
+      {"k: largest node (max over steps)", "/tree/k_largest_node_max_over_steps", "%.0f", 1},
+      {"largest passed list (max over steps)", "/tree/k_largest_passed_max_over_steps", "%.0f", 1},
+      {"tree height, final", "/tree/final/height", "%.0f", 1},
+      {"leaves, final", "/tree/final/leaves", "%.0f", 1},
+      {"poses dropped (marginalised or sparsified)", "/driver/dropped_poses", "%.0f", 1},
+      {"poses sparsified", "/driver/sparsified_poses", "%.0f", 1},
+      {"median step, CPU (ms)", "/totals/median_step_ms", "%.3f", 1},
+      {"p99 step, CPU (ms)", "/totals/p99_step_ms", "%.3f", 1},
+      {"slowest step, CPU (ms)", "/totals/slowest_step_ms", "%.3f", 1},
+      {"slowest step index", "/totals/slowest_step", "%.0f", 1},
+      {"median step, wall (ms)", "/totals/median_step_ms_wall", "%.3f", 1},
+      {"slowest step, wall (ms)", "/totals/slowest_step_ms_wall", "%.3f", 1},
+      {"all steps, CPU (s)", "/totals/steps_seconds", "%.3f", 1},
+      {"full estimate (ms)", "/totals/full_estimate_ms", "%.3f", 1},
+      {"engine memory, final (MB)", "/memory/final_bytes", "%.2f", 1e-6},
+      {"engine bytes per landmark", "/memory/bytes_per_landmark_final", "%.0f", 1},
+      {"modelled worst-case cost, final (us)", "/worst_case_cost_growth/worst_us_at_late_step", "%.1f", 1},
+      {"worst-case cost fit b in a + b ln(step) (us)", "/worst_case_cost_growth/log_fit/b_us", "%.2f", 1},
+      {"  R^2 of that fit (linear fit's R^2)", "/worst_case_cost_growth/log_fit/r2", "%.3f", 1},
+      {"worst-case cost ratio step 3300 / step 330", "/worst_case_cost_growth/ratio_late_over_330", "%.2f",
+       1},
+      {"max abs difference to Ceres on the same leaves, landmarks (m)",
+       "/accuracy/linear_check/max_abs_landmark_m", "%.2e", 1},
+      {"  same, kept poses (m)", "/accuracy/linear_check/max_abs_kept_pose_m", "%.2e", 1},
+      {"RMS landmark vs Ceres optimum (mm)", "/accuracy/vs_ceres_optimum/landmarks/rms_m", "%.3f", 1e3},
+      {"  same after rigid alignment (mm)",
+       "/accuracy/vs_ceres_optimum/landmarks_after_rigid_alignment/rms_m", "%.3f", 1e3},
+      {"RMS kept-pose position vs Ceres optimum (mm)", "/accuracy/vs_ceres_optimum/pose_positions/rms_m",
+       "%.3f", 1e3},
+      {"RMS heading of the linearisation points vs optimum (rad)",
+       "/accuracy/linearization_points_vs_ceres_optimum/heading_rms_rad", "%.3f", 1},
+      {"chi2 / chi2* (dropped poses stale)", "/accuracy/vs_ceres_optimum/chi2_over_chi2_star", "%.5f", 1},
+      {"chi2 given the landmarks / chi2*", "/accuracy/vs_ceres_optimum/chi2_given_landmarks_over_chi2_star",
+       "%.6f", 1},
+      {"RMS landmark error vs truth (mm)", "/accuracy/vs_ground_truth/landmarks/rms_m", "%.2f", 1e3},
+      {"RMS pose position error vs truth (mm)", "/accuracy/vs_ground_truth/pose_positions/rms_m", "%.2f",
+       1e3},
+  };
+  for (const Row& row : rows) {
+    md << "| " << row.label << " | ";
+    md << (std::string(row.pointer) == "/tree/k_largest_node_max_over_steps" ? "≈ 16" : "") << " |";
+    for (const json& v : variants) {
+      json value = Get(v, row.pointer);
+      if (value.is_number() && row.scale != 1) value = value.get<double>() * row.scale;
+      std::string cell = Number(value, row.format);
+      if (std::string(row.label).rfind("  R^2", 0) == 0)
+        cell += " (" + Number(Get(v, "/worst_case_cost_growth/linear_fit_for_contrast/r2"), "%.3f") + ")";
+      md << " " << cell << " |";
+    }
+    md << "\n";
+  }
+  md << "\nCeres' optimum (chi2* = " << Number(Get(building, "/chi2_star"), "%.4f")
+     << ", best of four starts) against the truth: RMS landmark error "
+     << Number(Get(building, "/ceres_optimum_vs_ground_truth/landmarks/rms_m"), "%.5f")
+     << " m, RMS pose position "
+     << Number(Get(building, "/ceres_optimum_vs_ground_truth/pose_positions/rms_m"), "%.5f")
+     << " m. Dead reckoning: " << Number(Get(building, "/input_vs_ground_truth/landmarks/rms_m"), "%.3f")
+     << " m / " << Number(Get(building, "/input_vs_ground_truth/pose_positions/rms_m"), "%.3f") << " m.\n";
+  const auto find = [&](const char* name) -> const json& {
+    static const json null;
+    for (const json& v : variants)
+      if (v["variant"] == name) return v;
+    return null;
+  };
+  if (const json& loss = Get(find("sparsified"), "/accuracy/loss_vs_default"); !loss.is_null()) {
+    md << "\nSparsification's loss against the default map: RMS landmark difference "
+       << Number(Get(loss, "/landmarks_vs_default/rms_m"), "%.5f") << " m (max "
+       << Number(Get(loss, "/landmarks_vs_default/max_m"), "%.5f") << " m); chi2 given the landmarks +"
+       << Number(Get(loss, "/chi2_given_landmarks_increase"), "%.3f") << " ("
+       << Number(Get(loss, "/chi2_given_landmarks_relative_increase"), "%.2e") << " relative).\n";
+  }
+  const json& passes = Get(find("exact"), "/accuracy/after_relinearization_passes");
+  if (passes.is_array()) {
+    for (const json& p : passes) {
+      md << "\nExact map after " << p["pass"].get<int>() << " Gauss-Newton pass(es): chi2 "
+         << Number(p["chi2"], "%.6f") << ", RMS landmark vs Ceres' optimum "
+         << Number(Get(p, "/vs_ceres_optimum/landmarks/rms_m"), "%.2e") << " m, poses "
+         << Number(Get(p, "/vs_ceres_optimum/pose_positions/rms_m"), "%.2e") << " m.";
+    }
+    md << "\n";
+  }
+  return md.str();
+}
+
+}  // namespace loopbench::treemap_building

@@ -1,0 +1,248 @@
+#include "treemap_building.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "analysis.h"
+#include "loopbench/ceres/ground_truth.h"
+#include "loopbench/io/format.h"
+#include "loopbench/model/chi2.h"
+#include "loopbench/model/input_error.h"
+#include "loopbench/report/provenance.h"
+#include "loopbench/sim/building.h"
+#include "loopbench/treemap/cost_model.h"
+#include "summary.h"
+#include "variant.h"
+
+namespace loopbench::treemap_building {
+namespace {
+
+using nlohmann::json;
+
+Input LoadInput(const Options& o) {
+  Input in;
+  if (o.in.empty()) {
+    BuildingOptions b;
+    b.seed = o.seed;
+    BuildingWorld world = GenerateBuilding(b);
+    in.name = "building_seed" + std::to_string(o.seed);
+    in.problem = std::move(world.problem);
+    in.true_poses = std::move(world.true_poses);
+    in.true_landmarks = std::move(world.true_landmarks);
+    in.seed = o.seed;
+    in.world_stats = world.stats.ToJson();
+    in.world_stats["options"] = b.ToJson();
+    return in;
+  }
+  in.name = std::filesystem::path(o.in).stem().string();
+  in.path = o.in;
+  in.problem = ReadProblemFile(o.in, DetectFileFormat(o.in));
+  if (!o.truth.empty()) {
+    const Problem2D truth = ReadProblemFile(o.truth, DetectFileFormat(o.truth));
+    if (truth.poses.size() != in.problem.poses.size() || truth.points.size() != in.problem.points.size())
+      throw InputError(o.truth, 0, "the truth does not have the input's vertices");
+    for (size_t i = 0; i < truth.poses.size(); ++i) {
+      if (truth.poses[i].id != in.problem.poses[i].id)
+        throw InputError(o.truth, truth.poses[i].line, "pose id differs");
+      in.true_poses.push_back(truth.poses[i].estimate);
+    }
+    for (size_t j = 0; j < truth.points.size(); ++j) {
+      if (truth.points[j].id != in.problem.points[j].id)
+        throw InputError(o.truth, truth.points[j].line, "landmark id differs");
+      in.true_landmarks.push_back(truth.points[j].estimate);
+    }
+  }
+  return in;
+}
+
+// The robot's steps (as treemap/solve.h cuts them): pose of rank k in id order, its edges to earlier poses,
+// its observations. Driver ids are problem indices.
+std::vector<Slam2DStep> PlanSteps(const Problem2D& problem) {
+  const std::vector<int> order = problem.PosesById();
+  std::vector<int> rank(order.size());
+  for (size_t k = 0; k < order.size(); ++k) rank[static_cast<size_t>(order[k])] = static_cast<int>(k);
+  std::vector<Slam2DStep> steps(order.size());
+  for (size_t k = 0; k < order.size(); ++k) {
+    steps[k].pose = order[k];
+    steps[k].first_pose = problem.poses[static_cast<size_t>(order[k])].estimate;
+  }
+  for (const PoseEdge& e : problem.edges) {
+    steps[static_cast<size_t>(std::max(rank[e.from], rank[e.to]))].links.push_back(
+        {e.from, e.to, e.measurement, e.information});
+  }
+  for (const Observation& obs : problem.observations) {
+    steps[static_cast<size_t>(rank[obs.pose])].observations.push_back(
+        {obs.point, obs.measurement, obs.information});
+  }
+  for (size_t k = 1; k < steps.size(); ++k) {
+    if (steps[k].links.empty()) {
+      const PoseVertex& p = problem.poses[static_cast<size_t>(order[k])];
+      throw InputError(problem.source, p.line,
+                       "pose " + std::to_string(p.id) + " has no edge to an earlier pose");
+    }
+  }
+  return steps;
+}
+
+json CostModelJson() {
+  const std::vector<QrTiming> samples = MeasureQrTimes({4, 8, 12, 16, 24, 32, 48, 64, 96, 128}, 31);
+  const TreemapCostModel fit = FitTreemapCostModel(samples), defaults;
+  auto coefficients = [](const TreemapCostModel& c) {
+    json at = json::object();
+    for (int n : {8, 16, 32, 64}) at["c(" + std::to_string(n) + ")_us"] = 1e6 * c(n);
+    return json{{"c0", c.c0}, {"c1", c.c1}, {"c2", c.c2}, {"c3", c.c3}, {"values", at}};
+  };
+  json s = json::array();
+  for (const QrTiming& t : samples) s.push_back({{"n", t.n}, {"seconds", t.seconds}});
+  return {{"samples", s},
+          {"fit_this_machine", coefficients(fit)},
+          {"default_used_by_the_runs", coefficients(defaults)},
+          {"note",
+           "the runs use the default coefficients (the optimiser's decisions then do not depend on the "
+           "machine); the fit is recorded for comparison"}};
+}
+
+void WriteJson(const std::filesystem::path& path, const json& j) {
+  std::ofstream out(path);
+  if (!out) throw InputError(path.string(), 0, "cannot open for writing");
+  out << j.dump(1) << "\n";
+}
+
+}  // namespace
+
+bool Options::IsValid(std::string* error) const {
+  auto fail = [error](const char* why) {
+    if (error) *error = why;
+    return false;
+  };
+  if (!truth.empty() && in.empty()) return fail("--truth needs --in");
+  if (window < 0) return fail("window must be >= 0");
+  if (!(sparsification_distance >= 0)) return fail("sparsification_distance must be >= 0");
+  if (repetitions < 0) return fail("repetitions must be >= 0");
+  if (exact_relinearizations < 0) return fail("exact_relinearizations must be >= 0");
+  if (series_every < 1) return fail("series_every must be >= 1");
+  if (out_dir.empty()) return fail("out_dir must be given");
+  if (variants.empty()) return fail("no variant to run");
+  for (const std::string& name : variants) {
+    if (std::none_of(std::begin(kVariants), std::end(kVariants),
+                     [&](const VariantSpec& v) { return name == v.name; }))
+      return fail("unknown variant (exact, default, sparsified)");
+  }
+  return true;
+}
+
+json ToJson(const Options& o) {
+  return {{"seed", o.seed},
+          {"in", o.in},
+          {"truth", o.truth},
+          {"out_dir", o.out_dir},
+          {"window", o.window},
+          {"sparsification_distance", o.sparsification_distance},
+          {"repetitions", o.repetitions},
+          {"exact_relinearizations", o.exact_relinearizations},
+          {"series_every", o.series_every},
+          {"nonlinear_optimum", o.nonlinear_optimum},
+          {"fit_cost_model", o.fit_cost_model},
+          {"write_maps", o.write_maps},
+          {"variants", o.variants}};
+}
+
+std::string Run(const Options& o) {
+  const std::filesystem::path dir(o.out_dir);
+  std::filesystem::create_directories(dir);
+  const Input in = LoadInput(o);
+  const std::vector<Slam2DStep> steps = PlanSteps(in.problem);
+  const json provenance = CollectProvenance({in.path, in.seed, o.command_line});
+
+  json building;
+  building["input"] = in.name;
+  building["counts"] = {{"n_landmarks", in.problem.points.size()},
+                        {"m_measurement_rows", 2 * in.problem.observations.size()},
+                        {"observations", in.problem.observations.size()},
+                        {"p_steps", in.problem.poses.size() - 1},
+                        {"poses", in.problem.poses.size()},
+                        {"pose_edges", in.problem.edges.size()}};
+  building["seed_numbers"] = {
+      {"n_landmarks", 725},
+      {"m_measurement_rows", 29142},
+      {"p_steps", 3297},
+      {"k", 16},
+      {"source", "the seed's slides (treemap.md 3a), DLR Spatial Cognition data set"}};
+  if (!in.world_stats.is_null()) building["world_stats"] = in.world_stats;
+  building["dlr_reference"] = DlrReferenceStats();
+  building["chi2_input"] = Chi2(in.problem);
+  Reference ref;
+  if (!in.true_poses.empty()) {
+    building["chi2_ground_truth"] = Chi2At(in.problem, in.true_poses, in.true_landmarks);
+    std::vector<SE2> dr;
+    std::vector<Vector2> dl;
+    for (const PoseVertex& p : in.problem.poses) dr.push_back(p.estimate);
+    for (const PointVertex& p : in.problem.points) dl.push_back(p.estimate);
+    building["input_vs_ground_truth"] = Against(dr, dl, in.true_poses, in.true_landmarks, {});
+  }
+  if (o.nonlinear_optimum) {
+    Progress("Ceres' nonlinear optimum from every start");
+    Problem2D p = in.problem;
+    GroundTruthOptions gt;
+    gt.initialisations = GroundTruthOptions::Best();
+    const GroundTruthSummary s = SolveGroundTruth(gt, &p);
+    building["ceres_optimum"] = ToJson(s);
+    ref.has_optimum = true;
+    ref.chi2_star = s.best().final_chi2;
+    building["chi2_star"] = ref.chi2_star;
+    for (const PoseVertex& v : p.poses) ref.optimum_poses.push_back(v.estimate);
+    for (const PointVertex& v : p.points) ref.optimum_landmarks.push_back(v.estimate);
+    if (!in.true_poses.empty())
+      building["ceres_optimum_vs_ground_truth"] =
+          Against(ref.optimum_poses, ref.optimum_landmarks, in.true_poses, in.true_landmarks, {});
+  }
+  if (o.fit_cost_model) {
+    Progress("timing this machine's QRs for the cost model");
+    building["cost_model"] = CostModelJson();
+  }
+
+  std::vector<VariantResult> results;
+  const VariantResult* def = nullptr;
+  VariantResult* sp = nullptr;
+  for (const VariantSpec& v : kVariants) {
+    if (std::find(o.variants.begin(), o.variants.end(), v.name) == o.variants.end()) continue;
+    Progress(std::string("variant ") + v.name);
+    results.push_back(RunVariant(v, in, steps, ref, o));
+  }
+  for (VariantResult& r : results) {
+    if (r.record["variant"] == "default") def = &r;
+    if (r.record["variant"] == "sparsified") sp = &r;
+  }
+  // What sparsification costs: the sparsified map against the default one (same run otherwise).
+  if (def != nullptr && sp != nullptr) {
+    json loss = {{"landmarks_vs_default", ToJson(PointDifference(sp->landmarks, def->landmarks))},
+                 {"chi2_given_landmarks_increase", sp->chi2_given_landmarks - def->chi2_given_landmarks},
+                 {"chi2_given_landmarks_relative_increase",
+                  (sp->chi2_given_landmarks - def->chi2_given_landmarks) / def->chi2_given_landmarks}};
+    if (!in.true_landmarks.empty()) {
+      loss["landmark_rms_error_vs_truth_increase_m"] = PointDifference(sp->landmarks, in.true_landmarks).rms -
+                                                       PointDifference(def->landmarks, in.true_landmarks).rms;
+    }
+    sp->record["accuracy"]["loss_vs_default"] = loss;
+  }
+
+  building["options"] = ToJson(o);
+  building["provenance"] = provenance;
+  WriteJson(dir / "building.json", building);
+  std::vector<json> records;
+  for (VariantResult& r : results) {
+    r.record["input"] = in.name;
+    r.record["counts"] = building["counts"];
+    r.record["options"] = ToJson(o);
+    r.record["provenance"] = provenance;
+    WriteJson(dir / (r.record["variant"].get<std::string>() + ".json"), r.record);
+    records.push_back(r.record);
+  }
+  const std::string md = SummaryMarkdown(building, records);
+  std::ofstream(dir / "summary.md") << md;
+  return md;
+}
+
+}  // namespace loopbench::treemap_building

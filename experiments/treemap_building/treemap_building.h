@@ -1,0 +1,52 @@
+#pragma once
+
+// experiments/treemap_building: Frese's treemap on the 29-room building (treemap.md §3a, our stand-in for
+// the DLR data set: sim/building.h), incrementally, one leaf per robot step, in three variants:
+//   exact       every pose kept (no joins can drop one), no sparsification;
+//   default     old poses marginalised by joins (the 2DL driver), no sparsification;
+//   sparsified  as default, plus pose sparsification (§1.10).
+// For each: the per-step series (time and its split, tree height, largest node, modelled worst-case cost,
+// leaves, memory), totals (median and slowest step, full estimate), the tree's k, memory, and accuracy:
+// against a Ceres solve of the driver's final leaves (the same linearisation: must agree to 1e-6 m without
+// sparsification), against Ceres' nonlinear optimum of the same data, and against the ground truth.
+// The Options struct is the experiment's whole configuration and is echoed into every result JSON.
+
+#include <cstdint>
+#include <nlohmann/json_fwd.hpp>
+#include <string>
+#include <vector>
+
+namespace loopbench::treemap_building {
+
+struct Options {
+  std::uint64_t seed = 1;  // generated building (sim/building.h defaults)
+  std::string in;          // or a landmark file (g2o), in pose id order...
+  std::string truth;       // ...with its ground truth (same vertices, true estimates); optional with --in
+  std::string out_dir = "results/treemap_building";
+  int window = 3;                        // relinearised leaves (nrOfNonlinearLeaves)
+  double sparsification_distance = 4.0;  // m of path behind the robot (sparsified variant)
+  // Each variant runs once instrumented (the tree's statistics after every step), then this many times
+  // timed; the runs are deterministic, only the clock differs. Per-step times are per-step medians over the
+  // timed runs, so that one preempted step does not become "the slowest step". 0: one run only, timed while
+  // instrumented (the quick mode; the statistics walks then inflate the times a little).
+  int repetitions = 3;
+  // Gauss-Newton passes after the exact variant's run (reported apart from the incremental map).
+  int exact_relinearizations = 2;
+  int series_every = 1;           // keep every N-th step in the JSON series (and the last)
+  bool nonlinear_optimum = true;  // Ceres' optimum from every start (off: the comparisons are skipped)
+  bool fit_cost_model = true;     // time this machine's QRs and fit the cost model (recorded, not used)
+  bool write_maps = false;        // also write each variant's final estimate as <variant>.g2o
+  std::vector<std::string> variants = {"exact", "default", "sparsified"};
+  std::string command_line;
+
+  bool IsValid(std::string* error) const;
+};
+
+nlohmann::json ToJson(const Options& options);
+
+// Runs the chosen variants and writes out_dir/<variant>.json for each (exact, default, sparsified),
+// out_dir/building.json (the world, Ceres' optimum, the cost model) and out_dir/summary.md; returns
+// summary.md's text.
+std::string Run(const Options& options);
+
+}  // namespace loopbench::treemap_building
