@@ -23,6 +23,9 @@ int main(int argc, char** argv) {
   app.add_option("--sparsification-distance", o.sparsification_distance,
                  "Path length (m) behind the robot before a pose may be sparsified")
       ->capture_default_str();
+  app.add_option("--first-pose-variance", o.first_pose_variance,
+                 "Variance of each component of the prior on the first pose (the gauge)")
+      ->capture_default_str();
   app.add_option("--repetitions", o.repetitions, "Runs per variant (per-step times are medians)")
       ->capture_default_str();
   app.add_option("--relinearize", o.exact_relinearizations,

@@ -120,6 +120,7 @@ bool Options::IsValid(std::string* error) const {
   if (!truth.empty() && in.empty()) return fail("--truth needs --in");
   if (window < 0) return fail("window must be >= 0");
   if (!(sparsification_distance >= 0)) return fail("sparsification_distance must be >= 0");
+  if (!(first_pose_variance > 0)) return fail("first_pose_variance must be > 0");
   if (repetitions < 0) return fail("repetitions must be >= 0");
   if (exact_relinearizations < 0) return fail("exact_relinearizations must be >= 0");
   if (series_every < 1) return fail("series_every must be >= 1");
@@ -140,6 +141,7 @@ json ToJson(const Options& o) {
           {"out_dir", o.out_dir},
           {"window", o.window},
           {"sparsification_distance", o.sparsification_distance},
+          {"first_pose_variance", o.first_pose_variance},
           {"repetitions", o.repetitions},
           {"exact_relinearizations", o.exact_relinearizations},
           {"series_every", o.series_every},

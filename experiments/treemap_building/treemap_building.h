@@ -25,6 +25,9 @@ struct Options {
   std::string out_dir = "results/treemap_building";
   int window = 3;                        // relinearised leaves (nrOfNonlinearLeaves)
   double sparsification_distance = 4.0;  // m of path behind the robot (sparsified variant)
+  // Variance of each component of the first pose's prior (the gauge; the 1 M test's 1e-4). Ceres holds
+  // the first pose fixed instead.
+  double first_pose_variance = 1e-4;
   // Each variant runs once instrumented (the tree's statistics after every step), then this many times
   // timed; the runs are deterministic, only the clock differs. Per-step times are per-step medians over the
   // timed runs, so that one preempted step does not become "the slowest step". 0: one run only, timed while

@@ -32,6 +32,7 @@ Slam2DOptions DriverOptions(const VariantSpec& v, const Options& o) {
   d.marginalize_poses = !v.keep_poses;
   d.sparsify = v.sparsify;
   d.sparsification_distance = o.sparsification_distance;
+  d.first_pose_covariance = o.first_pose_variance * Matrix3::Identity();
   return d;
 }
 
