@@ -4,7 +4,9 @@
 #  2. Olson 2006 at a quick scale (1000-pose Manhattan world, 1 s per engine; M3500 and Intel from
 #     ../shared/data when present), with video frames of SGD (and the video when ffmpeg is installed).
 #     The full-scale run that fills results/olson2006 is in the README.
-#  3. The figures of what ran (scripts/figures.sh) under OUT_DIR/figures; a missing matplotlib is
+#  3. Treemap on the generated building, three variants, one run each (about 15 s); the full run that
+#     fills results/treemap_building is in the README.
+#  4. The figures of what ran (scripts/figures.sh) under OUT_DIR/figures; a missing matplotlib is
 #     reported and the charts skipped.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -31,5 +33,9 @@ if command -v ffmpeg >/dev/null; then
 else
   echo "main job: ffmpeg not installed; frames in $out/frames/sgd_manhattan1000, no video" >&2
 fi
+
+build/experiments/treemap_building/treemap_building --repetitions 0 --no-cost-fit --out "$out/treemap_building" \
+  > "$out/treemap_building.md"
+cat "$out/treemap_building.md" >&2
 
 scripts/figures.sh "$out" "$out/figures" || echo "main job: some figures failed (see above)" >&2
