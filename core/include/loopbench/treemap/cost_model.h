@@ -15,8 +15,9 @@ struct TreemapCostModel {
   // faster than the original's fit (treemap.md §1.3). experiments/treemap_building records a fresh fit.
   double c0 = 4.51e-7, c1 = 2.01e-8, c2 = 9.80e-9, c3 = 3.545e-10;
   // Modelled seconds of one node list recomputation over n stacked variables, b0 + b1 n: the optimiser's
-  // budget currency (the original charged a flat 3.8 us). Measured here: about 0.7 us per recomputation on
-  // the building (lists of ~30), about 5 us on M3500 (lists of ~200).
+  // budget currency (the original charged a flat 3.8 us). Our choice: b0 from a scratch SLAM-shaped run
+  // here (0.74 us per recomputation with lists of about 30); b1 is an estimate, not a measurement, set so
+  // that long lists (M3500's reach 200) are charged several times more.
   double bookkeeping = 0.3e-6, bookkeeping_per_variable = 0.02e-6;
   double operator()(int n) const { return c0 + n * (c1 + n * (c2 + n * c3)); }
   double Bookkeeping(int n) const { return bookkeeping + n * bookkeeping_per_variable; }
