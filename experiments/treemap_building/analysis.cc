@@ -259,24 +259,6 @@ json MemoryGrowthJson(const std::vector<Slam2DStepRecord>& trace, const std::vec
           {"fit_by_steps", {{"a_bytes", by_step.a}, {"b_bytes_per_step", by_step.b}, {"r2", by_step.r2}}}};
 }
 
-json StatsJson(const TreemapStats& s) {
-  return {{"leaves", s.leaves},
-          {"nodes", s.nodes},
-          {"height", s.height},
-          {"largest_node", s.largest_node},
-          {"largest_passed", s.largest_passed},
-          {"qr_count", s.qr_count},
-          {"back_substitutions", s.back_substitutions},
-          {"worst_case_cost_s", s.worst_case_cost},
-          {"list_updates", s.list_updates},
-          {"kl_runs", s.kl_runs},
-          {"moves", s.moves},
-          {"joins", s.joins},
-          {"marginalized", s.marginalized},
-          {"sparsified", s.sparsified},
-          {"memory_bytes", s.memory_bytes}};
-}
-
 double Chi2At(Problem2D problem, const std::vector<SE2>& poses, const std::vector<Vector2>& landmarks) {
   for (size_t i = 0; i < poses.size(); ++i)
     problem.poses[i].estimate = SE2(poses[i].translation(), NormalizeAngle(poses[i].theta()));

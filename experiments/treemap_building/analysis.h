@@ -65,7 +65,6 @@ nlohmann::json MemoryGrowthJson(const std::vector<Slam2DStepRecord>& trace,
                                 const std::vector<StepExtra>& extra);
 
 // The backend's statistics as JSON.
-nlohmann::json StatsJson(const TreemapStats& s);
 
 // chi2 of the problem at these estimates (theta wrapped).
 double Chi2At(Problem2D problem, const std::vector<SE2>& poses, const std::vector<Vector2>& landmarks);

@@ -205,7 +205,7 @@ VariantResult RunVariant(const VariantSpec& v, const Input& in, const std::vecto
   r["driver_options"].erase("final_relinearizations");
   r["driver_options"].erase("convergence_tolerance");
   r["totals"] = totals;
-  r["tree"] = {{"final", StatsJson(ds.backend)},
+  r["tree"] = {{"final", ToJson(ds.backend)},
                {"k_largest_node_max_over_steps", max_node},
                {"k_largest_passed_max_over_steps", max_passed},
                {"height_max_over_steps", max_height},

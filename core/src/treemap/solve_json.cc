@@ -19,6 +19,8 @@ const char* ToString(TreemapSolveOptions::Marginalize m) {
   return "auto";
 }
 
+}  // namespace
+
 nlohmann::json ToJson(const TreemapStats& s) {
   return {{"leaves", s.leaves},
           {"nodes", s.nodes},
@@ -28,6 +30,7 @@ nlohmann::json ToJson(const TreemapStats& s) {
           {"qr_count", s.qr_count},
           {"back_substitutions", s.back_substitutions},
           {"worst_case_cost", s.worst_case_cost},
+          {"list_updates", s.list_updates},
           {"kl_runs", s.kl_runs},
           {"moves", s.moves},
           {"joins", s.joins},
@@ -35,8 +38,6 @@ nlohmann::json ToJson(const TreemapStats& s) {
           {"sparsified", s.sparsified},
           {"memory_bytes", s.memory_bytes}};
 }
-
-}  // namespace
 
 nlohmann::json ToJson(const TreemapSolveOptions& o) {
   const Slam2DOptions& d = o.driver;
@@ -52,7 +53,12 @@ nlohmann::json ToJson(const TreemapSolveOptions& o) {
       {"max_unsuccessful_moves", d.backend.max_unsuccessful_moves},
       {"budget_factor", d.backend.budget_factor},
       {"cost_model",
-       {{"c0", c.c0}, {"c1", c.c1}, {"c2", c.c2}, {"c3", c.c3}, {"bookkeeping", c.bookkeeping}}},
+       {{"c0", c.c0},
+        {"c1", c.c1},
+        {"c2", c.c2},
+        {"c3", c.c3},
+        {"bookkeeping", c.bookkeeping},
+        {"bookkeeping_per_variable", c.bookkeeping_per_variable}}},
       {"first_pose_covariance", covariance},
       {"marginalize_poses", ToString(o.marginalize)},
       {"sparsify", d.sparsify},

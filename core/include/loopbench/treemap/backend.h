@@ -229,7 +229,6 @@ class Treemap {
   int scope_ = -1;           // during a KL run: its lca, above which bookkeeping is left alone
   std::int64_t list_updates_ = 0;
   double bookkeeping_spent_ = 0.0;  // modelled seconds of list recomputation since construction
-  std::vector<int> finished_;       // nodes the optimiser marked optimised in this Optimize() call
   std::int64_t kl_runs_ = 0, moves_ = 0, joins_ = 0, marginalized_ = 0, sparsified_ = 0;
   std::int64_t qr_count_ = 0;
   std::int64_t back_substitutions_ = 0;

@@ -69,6 +69,8 @@ struct TreemapSummary {
 // moving the final map rigidly so that it keeps its estimate (chi2 does not change).
 TreemapSummary SolveTreemap(const TreemapSolveOptions& options, Problem2D* problem);
 
+// The backend's counters (worst_case_cost in modelled seconds).
+nlohmann::json ToJson(const TreemapStats& stats);
 nlohmann::json ToJson(const TreemapSolveOptions& options);
 // Includes "trace" (one object per step); callers writing it elsewhere erase it.
 nlohmann::json ToJson(const TreemapSummary& summary);
