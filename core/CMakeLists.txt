@@ -23,6 +23,7 @@ add_library(loopbench_core STATIC
   src/treemap/slam2d_driver.cc
   src/treemap/solve.cc
   src/treemap/solve_json.cc
+  src/ekf/ekf_slam2d.cc
   src/io/text_records.cc
   src/io/g2o.cc
   src/io/toro.cc

@@ -47,6 +47,7 @@ loopbench_test(lumped_test)
 # Frese 2006: the treemap backend.
 loopbench_test(treemap_backend_test)
 loopbench_test(treemap_driver_test)
+loopbench_test(ekf_test)
 
 # The performance gate (scripts/bench_compare.py), with Debian's python3 and python3-scipy (setup.sh).
 add_test(NAME BenchCompare.Gate COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/bench_compare_test.py)

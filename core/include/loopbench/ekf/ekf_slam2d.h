@@ -1,0 +1,137 @@
+#pragma once
+
+// The EKF baseline of the treemap papers' complexity table (treemap.md §3b/§3c: "EKF n^2"): 2-D landmark
+// SLAM with one Gaussian over the current pose and every landmark, state (x, y, theta, l1x, l1y, ...) and
+// its full covariance. Old poses are marginalised by the prediction, so the state never holds them.
+//
+// Models and conventions are those of every other engine (model/residuals.h, treemap/linearize.h):
+//   odometry     z ~ X_{k-1}^-1 X_k with information Omega (g2o EDGE_SE2). Its error e = t2v(Z^-1 X_{k-1}^-1
+//                X_k) ~ N(0, Omega^-1) means X_k = X_{k-1} Z v2t(e), which is the process model here;
+//   observation  z ~ R^T (l - t) in the robot frame with information Omega (g2o EDGE_SE2_XY).
+// A landmark's first sighting augments the state with l = X * z (the measurement is used up there, not
+// also in an update); later sightings are Kalman updates. theta stays unwrapped in the state (the
+// observation model is periodic in it, so no wrap is needed).
+//
+// Structure: the nonlinear steps (Predict, Observe) only linearise and call the linear-Gaussian primitives
+// (PredictPose, AugmentLandmark, Update), which are public so that a linear-Gaussian special case can be
+// checked against a batch least-squares solve (tests/ekf_test.cc).
+//
+// Cost: Predict and AugmentLandmark are O(n) in the state size n; Update with q observations is
+// O(q n^2 + q^2 n + q^3) (one pass over the covariance per step when the step's observations share one
+// joint update). Memory: 8 n^2 bytes of covariance (Summary::covariance_bytes); the storage grows by
+// growth_factor in capacity so that augmentation is amortised O(n) (Summary::allocated_bytes).
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <cstdint>
+#include <nlohmann/json_fwd.hpp>
+#include <string>
+#include <vector>
+
+#include "loopbench/geometry/se2.h"
+
+namespace loopbench {
+
+struct EkfOptions {
+  // Covariance of the first pose. Zero: the first pose is known exactly, the gauge Ceres' ground truth
+  // uses (it holds the lowest-id pose fixed), so the two estimate the same thing.
+  Matrix3 first_pose_covariance = Matrix3::Zero();
+  // Covariance storage reserved up front, in landmarks (0: grow on demand).
+  int reserve_landmarks = 0;
+  // New capacity = max(needed, growth_factor * old capacity) when the state outgrows the storage.
+  double growth_factor = 1.5;
+  // Observe(): all observations of landmarks known before the call in one joint update (one pass over the
+  // covariance) rather than one update each. Equal in the linear-Gaussian case.
+  bool joint_update = true;
+
+  bool IsValid(std::string* error) const;
+};
+
+// A landmark observation from the current pose: z ~ R^T (l - t).
+struct EkfObservation {
+  int landmark = 0;  // any non-negative id
+  Vector2 measurement = Vector2::Zero();
+  Matrix2 information = Matrix2::Identity();
+};
+
+// One block of a linear-Gaussian measurement: z = H_r x_r + H_l l + v, v ~ N(0, covariance), given as
+// its innovation z - (H_r x_r + H_l l) at the current mean (for the EKF: z - h(mean)).
+struct EkfUpdateBlock {
+  int landmark = 0;
+  Vector2 innovation = Vector2::Zero();
+  Matrix23 H_r = Matrix23::Zero();
+  Matrix2 H_l = Matrix2::Zero();
+  Matrix2 covariance = Matrix2::Identity();
+};
+
+struct EkfSummary {
+  int predictions = 0;
+  int augmentations = 0;                 // landmarks added (first sightings)
+  int updates = 0;                       // Update() calls (Kalman gain computations)
+  std::int64_t update_rows = 0;          // scalar measurement rows folded in by updates
+  int reallocations = 0;                 // covariance storage grown
+  int landmarks = 0;                     // in the state
+  int state_dimension = 0;               // 3 + 2 * landmarks
+  std::size_t covariance_bytes = 0;      // 8 * state_dimension^2: the full covariance
+  std::size_t allocated_bytes = 0;       // covariance storage held (capacity^2 doubles)
+  std::size_t peak_allocated_bytes = 0;  // during a reallocation both old and new storage are held
+};
+
+class EkfSlam2D {
+ public:
+  // Throws std::invalid_argument when !options.IsValid().
+  EkfSlam2D(const EkfOptions& options, const SE2& first_pose);
+
+  // Odometry from the current pose to the next (g2o convention, information over its error).
+  void Predict(const SE2& odometry, const Matrix3& information);
+  // Observations from the current pose: landmarks known before the call are updated (jointly, see
+  // EkfOptions::joint_update), new ones are then added from their measurement. Throws
+  // std::invalid_argument on a negative landmark id or a non-positive-definite information.
+  void Observe(const std::vector<EkfObservation>& observations);
+
+  // Linear-Gaussian primitives. The pose becomes `mean` with J_new_old = F and added noise covariance Q:
+  // P_rr <- F P_rr F^T + Q, P_r* <- F P_r*.
+  void PredictPose(const Vector3& mean, const Matrix3& F, const Matrix3& Q);
+  // Appends landmark `id` with l = mean, J_l_r = G_r and independent noise covariance N:
+  // P_ll = G_r P_rr G_r^T + N, P_l* = G_r P_r*. Throws std::invalid_argument when the id is known.
+  void AugmentLandmark(int id, const Vector2& mean, const Matrix23& G_r, const Matrix2& noise);
+  // One joint Kalman update with every block (each over the pose and one known landmark).
+  void Update(const std::vector<EkfUpdateBlock>& blocks);
+
+  SE2 pose() const;
+  Vector3 pose_vector() const { return mean_.head<3>(); }
+  bool HasLandmark(int id) const;
+  Vector2 Landmark(int id) const;  // throws std::out_of_range when unknown
+  // Index of a landmark's x in the state vector, -1 when unknown.
+  int StateIndex(int id) const;
+  int state_dimension() const { return dim_; }
+  Eigen::VectorXd mean() const { return mean_.head(dim_); }
+  // The full covariance (a copy: O(n^2)).
+  Eigen::MatrixXd covariance() const { return cov_.topLeftCorner(dim_, dim_); }
+  // Landmark ids in state order.
+  const std::vector<int>& landmark_ids() const { return ids_; }
+  const EkfSummary& summary() const { return summary_; }
+  const EkfOptions& options() const { return options_; }
+
+ private:
+  void Reserve(int dimension);
+
+  EkfOptions options_;
+  int dim_ = 3;
+  Eigen::VectorXd mean_;
+  Eigen::MatrixXd cov_;    // capacity x capacity; the top-left dim_ x dim_ is the covariance
+  std::vector<int> slot_;  // landmark id -> state index of its x, -1
+  std::vector<int> ids_;
+  EkfSummary summary_;
+};
+
+// The process and inverse-observation models with their Jacobians, as the filter uses them.
+// X' = X * Z * v2t(e) at e = 0: J_new_x (Compose's J_c_a) and J_new_e = diag(R(theta'), 1).
+SE2 EkfPredictPose(const SE2& x, const SE2& odometry, Matrix3* J_new_x, Matrix3* J_new_e);
+// l = X * z = R z + t: J_l_x (TransformPoint's J_q_a) and J_l_z = R.
+Vector2 EkfInitialLandmark(const SE2& x, const Vector2& z, Matrix23* J_l_x, Matrix2* J_l_z);
+
+nlohmann::json ToJson(const EkfOptions& options);
+nlohmann::json ToJson(const EkfSummary& summary);
+
+}  // namespace loopbench
