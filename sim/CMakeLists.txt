@@ -4,6 +4,7 @@ add_library(loopbench_sim STATIC
   src/manhattan.cc
   src/building.cc
   src/building_plan.cc
+  src/sim_common.cc src/million.cc src/million_plan.cc src/million_sensor.cc src/million_world.cc
 )
 add_library(loopbench::sim ALIAS loopbench_sim)
 target_include_directories(loopbench_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

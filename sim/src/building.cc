@@ -15,11 +15,15 @@
 #include "loopbench/geometry/angles.h"
 #include "loopbench/model/problem2d_builder.h"
 #include "loopbench/sim/random.h"
+#include "sim_common.h"
 
 namespace loopbench {
 namespace {
 
-double Cross(const Vector2& a, const Vector2& b) { return a.x() * b.y() - a.y() * b.x(); }
+using sim_internal::Cross;
+using sim_internal::OdometryCovariance;
+using sim_internal::RoundCorners;
+using sim_internal::SamplePath;
 
 // The waypoints: the corridor tour with a visit of every room on the first pass along its corridor.
 std::vector<Vector2> Waypoints(const BuildingPlan& plan, const BuildingOptions& o, int* rooms_visited) {
@@ -51,62 +55,6 @@ std::vector<Vector2> Waypoints(const BuildingPlan& plan, const BuildingOptions& 
   return w;
 }
 
-struct PathVertex {
-  Vector2 p;
-  double heading;  // unwrapped
-};
-
-// The waypoints with every corner rounded by an arc (radius corner_radius, less where a neighbouring
-// segment is shorter than two tangent lengths), as a dense polyline with the tangent heading per vertex.
-std::vector<PathVertex> RoundCorners(const std::vector<Vector2>& w, double radius) {
-  std::vector<PathVertex> out;
-  auto push = [&](const Vector2& p, double h) {
-    if (out.empty() || (out.back().p - p).norm() > 1e-12) out.push_back({p, h});
-  };
-  const Vector2 d0 = w[1] - w[0];
-  double h = std::atan2(d0.y(), d0.x());
-  push(w[0], h);
-  for (size_t i = 1; i + 1 < w.size(); ++i) {
-    const Vector2 in = w[i] - w[i - 1], outv = w[i + 1] - w[i];
-    const Vector2 u = in.normalized(), v = outv.normalized();
-    const double phi = std::atan2(Cross(u, v), u.dot(v));
-    if (std::abs(phi) < 1e-9) continue;
-    const double half_tan = std::tan(std::abs(phi) / 2);
-    const double t = std::min(radius * half_tan, 0.5 * std::min(in.norm(), outv.norm()));
-    const double r = t / half_tan;
-    const Vector2 start = w[i] - t * u;
-    push(start, h);
-    const double sign = phi > 0 ? 1.0 : -1.0;
-    const Vector2 centre = start + sign * r * Vector2(-u.y(), u.x());
-    const int pieces = std::max(1, static_cast<int>(std::ceil(std::abs(phi) / (std::numbers::pi / 60))));
-    for (int k = 1; k <= pieces; ++k) {
-      const double hk = h + phi * k / pieces;
-      push(centre - sign * r * Vector2(-std::sin(hk), std::cos(hk)), hk);
-    }
-    h += phi;
-  }
-  push(w.back(), h);
-  return out;
-}
-
-// Poses every `step` metres of arc length along the dense path.
-std::vector<SE2> Sample(const std::vector<PathVertex>& path, double step) {
-  std::vector<double> s(path.size(), 0.0);
-  for (size_t j = 1; j < path.size(); ++j) s[j] = s[j - 1] + (path[j].p - path[j - 1].p).norm();
-  const int steps = static_cast<int>(std::floor(s.back() / step + 1e-9));
-  std::vector<SE2> poses;
-  poses.reserve(steps + 1);
-  size_t j = 0;
-  for (int k = 0; k <= steps; ++k) {
-    const double sk = k * step;
-    while (j + 2 < path.size() && s[j + 1] <= sk) ++j;
-    const double a = std::clamp((sk - s[j]) / (s[j + 1] - s[j]), 0.0, 1.0);
-    poses.emplace_back(path[j].p + a * (path[j + 1].p - path[j].p),
-                       path[j].heading + a * (path[j + 1].heading - path[j].heading));
-  }
-  return poses;
-}
-
 // Markers on a jittered grid over every floor rectangle.
 std::vector<Vector2> PlaceMarkers(const BuildingPlan& plan, const BuildingOptions& o, Random& rng) {
   std::vector<Vector2> markers;
@@ -128,19 +76,6 @@ std::vector<Vector2> PlaceMarkers(const BuildingPlan& plan, const BuildingOption
     }
   }
   return markers;
-}
-
-// The treemap.md §2 odometry covariance of a true step.
-Matrix3 OdometryCovariance(const SE2& step, const BuildingOptions& o) {
-  const double dx = step.x(), dy = step.y(), dt = step.theta();
-  const double d = std::sqrt(dx * dx + dy * dy + std::pow(o.robot_radius * dt, 2));
-  const double var_t = o.odometry_sigma * o.odometry_sigma * d;
-  const double st = var_t / (o.robot_radius * o.robot_radius);
-  Matrix3 c;
-  c << st * dy * dy / 3 + var_t, -st * dx * dy / 3, -st * dy / 2,  //
-      -st * dx * dy / 3, st * dx * dx / 3 + var_t, st * dx / 2,    //
-      -st * dy / 2, st * dx / 2, st;
-  return c;
 }
 
 }  // namespace
@@ -241,7 +176,7 @@ BuildingWorld GenerateBuilding(const BuildingOptions& o) {
 
   // The true path (headings unwrapped here, wrapped when stored).
   const std::vector<SE2> path =
-      Sample(RoundCorners(Waypoints(plan, o, &st.rooms_visited), o.corner_radius), o.step_length);
+      SamplePath(RoundCorners(Waypoints(plan, o, &st.rooms_visited), o.corner_radius), o.step_length);
   const int num_poses = static_cast<int>(path.size());
 
   // What each pose sees, without noise; markers on a grid of cells of the sensor range.
@@ -287,7 +222,7 @@ BuildingWorld GenerateBuilding(const BuildingOptions& o) {
   std::vector<SE2> dead_reckoning{path[0]};
   for (int k = 1; k < num_poses; ++k) {
     const SE2 step = Between(path[k - 1], path[k]);
-    const Matrix3 cov = OdometryCovariance(step, o);
+    const Matrix3 cov = OdometryCovariance(step, o.odometry_sigma, o.robot_radius);
     const Vector3 e =
         cov.llt().matrixL() * Vector3(odometry_rng.Normal(), odometry_rng.Normal(), odometry_rng.Normal());
     const SE2 z = step * Inverse(SE2::FromVector(e));

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "loopbench/sim/building.h"
+#include "sim_common.h"
 
 namespace loopbench {
 namespace {
@@ -19,7 +20,7 @@ constexpr double kCorridor = 2.0;                 // corridor width
 constexpr double kDoor = 1.0;                     // door gap width
 constexpr double kCross1 = 22.0, kCross2 = 38.0;  // cross-corridor centre lines
 
-using Interval = std::pair<double, double>;
+using sim_internal::Interval;
 // Axis-aligned lines keyed by their fixed coordinate in millimetres (so 6 + 6.6 * 5 and 39 meet).
 using Lines = std::map<long long, std::vector<Interval>>;
 
@@ -44,63 +45,23 @@ struct PlanBuilder {
   }
 };
 
-// Sorted union of the intervals.
-std::vector<Interval> Merge(std::vector<Interval> v) {
-  std::sort(v.begin(), v.end());
-  std::vector<Interval> out;
-  for (const Interval& i : v) {
-    if (!out.empty() && i.first <= out.back().second + 1e-9) {
-      out.back().second = std::max(out.back().second, i.second);
-    } else {
-      out.push_back(i);
-    }
-  }
-  return out;
-}
-
-// The merged intervals minus the gaps.
-std::vector<Interval> Subtract(const std::vector<Interval>& walls, const std::vector<Interval>& gaps) {
-  std::vector<Interval> out;
-  for (Interval w : walls) {
-    for (const Interval& g : gaps) {
-      if (g.second <= w.first || g.first >= w.second) continue;
-      if (g.first > w.first) out.push_back({w.first, g.first});
-      w.first = g.second;
-    }
-    if (w.second > w.first + 1e-9) out.push_back(w);
-  }
-  return out;
-}
-
 void Emit(const Lines& lines, const Lines& doors, bool horizontal, BuildingPlan& plan) {
   for (const auto& [key, intervals] : lines) {
     const double c = static_cast<double>(key) / 1000.0;
     std::vector<Interval> gaps;
-    if (const auto it = doors.find(key); it != doors.end()) gaps = Merge(it->second);
+    if (const auto it = doors.find(key); it != doors.end()) gaps = sim_internal::MergeIntervals(it->second);
     auto segment = [&](const Interval& i) {
       return horizontal ? BuildingSegment{Vector2(i.first, c), Vector2(i.second, c)}
                         : BuildingSegment{Vector2(c, i.first), Vector2(c, i.second)};
     };
-    for (const Interval& i : Subtract(Merge(intervals), gaps)) plan.walls.push_back(segment(i));
+    for (const Interval& i : sim_internal::SubtractIntervals(sim_internal::MergeIntervals(intervals), gaps)) {
+      plan.walls.push_back(segment(i));
+    }
     for (const Interval& g : gaps) plan.doors.push_back(segment(g));
   }
 }
 
 BuildingRect Rect(double x0, double y0, double x1, double y1) { return {Vector2(x0, y0), Vector2(x1, y1)}; }
-
-double Orient(const Vector2& a, const Vector2& b, const Vector2& c) {
-  return (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
-}
-
-bool Intersects(const Vector2& p, const Vector2& q, const Vector2& a, const Vector2& b) {
-  const double o1 = Orient(p, q, a), o2 = Orient(p, q, b), o3 = Orient(a, b, p), o4 = Orient(a, b, q);
-  if (o1 == 0 && o2 == 0) {  // collinear: overlap of the projections
-    const Vector2 d = q - p;
-    const double ta = (a - p).dot(d), tb = (b - p).dot(d), dd = d.dot(d);
-    return std::max(ta, tb) >= 0 && std::min(ta, tb) <= dd;
-  }
-  return o1 * o2 <= 0 && o3 * o4 <= 0;
-}
 
 }  // namespace
 
@@ -168,7 +129,7 @@ BuildingPlan MakeBuildingPlan() {
 
 bool Occluded(const BuildingPlan& plan, const Vector2& p, const Vector2& q) {
   for (const BuildingSegment& w : plan.walls) {
-    if (Intersects(p, q, w.a, w.b)) return true;
+    if (sim_internal::SegmentsIntersect(p, q, w.a, w.b)) return true;
   }
   return false;
 }

@@ -10,10 +10,17 @@
 // them by a corridor, so that the final return to the start closes the big loops.
 //
 // Schedule (the original's 880 ELEVATETO transitions): per tower, up 0 -> 99, each story visit driving
-// from one elevator to the other (half of the story's loop); down 99 -> 90 -> 80 -> ... -> 0; up again
-// 0 -> 99 entering through the opposite elevator, so the other half of each story is covered; then
-// 99 -> 1 -> 0; along the ground floor to the next tower; after the last tower back to the start.
-// An elevator ride is one step of pure vertical motion: zero planar odometry, a new level.
+// from one elevator to the other (half of the story's loop), counter-clockwise; down 99 -> 90 -> 80 ->
+// ... -> 0, still counter-clockwise; up again 0 -> 99 driving the half of each story that the first
+// climb did not (the robot turns on the spot once, at the start of this climb, and then drives
+// clockwise); then 99 -> 1 -> 0; along the ground floor to the next tower; after the last tower back to
+// the start (the east elevator of tower 0's ground floor, facing north). With fewer stories the down
+// sweep visits the multiples of 10 below the top story and the final descent the stories 1 and 0 that
+// exist. 212 visits per tower with 100 stories.
+// An elevator ride is one step of pure vertical motion: zero planar motion, a new level. Its odometry is
+// the identity measured with a fixed small covariance (elevator_sigma_xy, elevator_sigma_theta; the
+// treemap.md §2 formula is singular for a zero step) and noise drawn from that covariance.
+// Turning on the spot is one step per at most 45 degrees, with the §2 covariance of the pure rotation.
 //
 // Sensor and noise (run F): every landmark within sensor_range and +-sensor_fov/2 of the heading with a
 // wall-free line of sight, range-bearing noise (sigma_bearing, sigma_range_fraction * range) turned into
@@ -42,8 +49,12 @@ struct MillionOptions {
   double sigma_bearing_degrees = 1.0;
   double sigma_range_fraction = 0.01;
   // Odometry (ODOMETRY 0 0.005 0.3).
-  double odometry_sigma = 0.005;  // m / sqrt(m)
-  double robot_radius = 0.3;      // m
+  double odometry_sigma = 0.005;        // m / sqrt(m)
+  double robot_radius = 0.3;            // m
+  double elevator_sigma_xy = 0.001;     // m, odometry of an elevator ride
+  double elevator_sigma_theta = 0.001;  // rad
+  // Arc length per step (the original: one 0.25 m pixel per 8-connected step, 0.274 m on average).
+  double step_length = 0.274;
 
   bool IsValid(std::string* error) const;
   nlohmann::json ToJson() const;
@@ -76,6 +87,9 @@ struct MillionStats {
   int elevator_rides = 0;
   int story_visits = 0;
   double path_length = 0;  // m, planar
+  int turn_steps = 0;      // steps turning on the spot
+  int max_observations_per_step = 0;
+  int poses_without_observation = 0;
 
   nlohmann::json ToJson() const;
 };
@@ -92,12 +106,18 @@ class MillionWorld {
   bool Next(MillionStep* step);
 
   const MillionStats& stats() const;
+  // How many steps Next() will return in all (known in advance: the path does not depend on the noise).
+  int total_poses() const;
+  // Landmarks per story (stories >= 1; the ground floor has the corridor's besides).
+  int landmarks_per_story() const;
   // Ground truth of a landmark seen so far (by global id), and its level.
   Vector2 TrueLandmark(int id) const;
   int LandmarkLevel(int id) const;
   // {"walls": [[x1, y1, x2, y2], ...], ...} of one tower's story (plots/floor_plan.h), in plane
   // coordinates.
   nlohmann::json FloorPlanJson(int tower, int story) const;
+  // Every landmark of one tower's story (seen or not), in plane coordinates, in the story's own order.
+  std::vector<Vector2> StoryLandmarks(int tower, int story) const;
 
  private:
   struct Impl;

@@ -1,0 +1,45 @@
+#pragma once
+
+// Helpers shared by the simulated worlds (building.cc, million*.cc): path rounding and sampling, the
+// treemap.md §2 odometry covariance, segment intersection and interval sets for floor plans.
+
+#include <utility>
+#include <vector>
+
+#include "loopbench/geometry/se2.h"
+
+namespace loopbench::sim_internal {
+
+inline double Cross(const Vector2& a, const Vector2& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+struct PathVertex {
+  Vector2 p;
+  double heading;  // unwrapped
+};
+
+// The waypoints with every corner rounded by an arc (radius `radius`, less where a neighbouring segment is
+// shorter than two tangent lengths), as a dense polyline with the tangent heading per vertex. A waypoint
+// list must not reverse on itself (a 180 degree corner has no arc).
+std::vector<PathVertex> RoundCorners(const std::vector<Vector2>& waypoints, double radius);
+
+// Poses every `step` metres of arc length along the dense path, from its start; the last pose is at the
+// largest multiple of `step` not beyond the end.
+std::vector<SE2> SamplePath(const std::vector<PathVertex>& path, double step);
+
+// The TmgSimulator odometry covariance of a true step (dx, dy, dtheta) in the old pose's frame
+// (treemap.md §2): d = |(dx, dy, radius dtheta)|, sigma_t^2 = sigma^2 d, sigma_theta^2 = sigma_t^2 /
+// radius^2, with the x-theta and y-theta terms of a heading error integrated along the step. Singular when d
+// = 0.
+Matrix3 OdometryCovariance(const SE2& step, double sigma, double radius);
+
+// True when the closed segments p-q and a-b share a point.
+bool SegmentsIntersect(const Vector2& p, const Vector2& q, const Vector2& a, const Vector2& b);
+
+using Interval = std::pair<double, double>;
+// Sorted union of the intervals (touching ones merged).
+std::vector<Interval> MergeIntervals(std::vector<Interval> v);
+// Merged intervals minus sorted, merged gaps.
+std::vector<Interval> SubtractIntervals(const std::vector<Interval>& walls,
+                                        const std::vector<Interval>& gaps);
+
+}  // namespace loopbench::sim_internal
