@@ -111,8 +111,10 @@ void ExpectMatchesReference(Treemap* t, const std::map<int, TreemapLeaf>& model,
   for (const auto& [v, c] : uses) used.push_back(v);
   std::vector<int> chosen;
   for (int k = 0; k < 3; ++k) chosen.push_back(used[(*rng)() % used.size()]);
-  for (const auto& [v, value] : t->Estimate(chosen)) {
-    ASSERT_NEAR(value, dense.estimate[v], 1e-9 * (1.0 + std::abs(dense.estimate[v]))) << "variable " << v;
+  const std::vector<double> values = t->Estimate(chosen);
+  for (size_t i = 0; i < chosen.size(); ++i) {
+    const int v = chosen[i];
+    ASSERT_NEAR(values[i], dense.estimate[v], 1e-9 * (1.0 + std::abs(dense.estimate[v]))) << "variable " << v;
   }
 
   // Bookkeeping against a brute-force recount.

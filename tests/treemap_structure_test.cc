@@ -151,6 +151,16 @@ TEST_P(TreemapStructure, MatchesTheEquivalentDenseProblemAfterMovesJoinsAndSpars
             << "variable " << v << " op " << op;
       }
     }
+    // A selective estimate of a few live variables (it reuses a scratch vector between calls).
+    std::vector<int> some;
+    for (int v = static_cast<int>(rng() % 5); v < n; v += 5) {
+      if (!dead.count(v)) some.push_back(v);
+    }
+    const std::vector<double> values = t.Estimate(some);
+    for (size_t i = 0; i < some.size(); ++i) {
+      ASSERT_NEAR(values[i], expected[some[i]], 1e-9 * (1.0 + std::abs(expected[some[i]])))
+          << "selective, variable " << some[i] << " op " << op;
+    }
   };
   for (int op = 0; op < 160; ++op) {
     std::vector<int> pristine;

@@ -107,7 +107,7 @@ Eigen::VectorXd Treemap::Estimate() {
   return x;
 }
 
-std::map<int, double> Treemap::Estimate(const std::vector<int>& variables) {
+std::vector<double> Treemap::Estimate(const std::vector<int>& variables) {
   for (int v : variables) {
     if (UseCount(v) == 0) throw std::out_of_range("treemap: no leaf uses variable " + std::to_string(v));
   }
@@ -120,8 +120,13 @@ std::map<int, double> Treemap::Estimate(const std::vector<int>& variables) {
       marked.push_back(p);
     }
   }
-  Eigen::VectorXd x = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(total_.size()),
-                                                std::numeric_limits<double>::quiet_NaN());
+  // A persistent scratch vector, not one of every variable's size per call: a selective estimate must
+  // cost what its paths cost, not O(variables ever allocated). Entries are written top-down before they
+  // are read (a marked node's passed variables are eliminated at its marked ancestors).
+  if (scratch_.size() < static_cast<Eigen::Index>(total_.size())) {
+    scratch_.resize(static_cast<Eigen::Index>(total_.size()));
+  }
+  Eigen::VectorXd& x = scratch_;
   std::vector<int> stack;
   if (!variables.empty()) stack.push_back(root_);
   try {
@@ -140,8 +145,9 @@ std::map<int, double> Treemap::Estimate(const std::vector<int>& variables) {
     throw;
   }
   for (int p : marked) mark_[p] = 0;
-  std::map<int, double> result;
-  for (int v : variables) result[v] = x[v];
+  std::vector<double> result;
+  result.reserve(variables.size());
+  for (int v : variables) result.push_back(x[v]);
   return result;
 }
 

@@ -171,7 +171,8 @@ const Slam2DStepRecord& Slam2DDriver::Step(const Slam2DStep& step) {
   const Clock::time_point t4 = Clock::now();
 
   if (raw_.size() > 2 * static_cast<size_t>(treemap_.leaf_count()) + 16) ForgetJoinedLeaves();
-  Slam2DStepRecord record;
+  Slam2DStepRecord& record = last_;
+  record = Slam2DStepRecord{};
   record.step = counts_.steps - 1;
   record.pose = step.pose;
   record.level = step.level;
@@ -188,8 +189,8 @@ const Slam2DStepRecord& Slam2DDriver::Step(const Slam2DStep& step) {
     record.memory_bytes = s.memory_bytes;
     record.worst_case_cost = s.worst_case_cost;
   }
-  trace_.push_back(record);
-  return trace_.back();
+  if (options_.keep_trace) trace_.push_back(record);
+  return record;
 }
 
 SE2 Slam2DDriver::PoseAt(int pose) const {
@@ -242,8 +243,8 @@ int Slam2DDriver::EstimateVariables(std::vector<int> variables) {
   std::sort(variables.begin(), variables.end());
   variables.erase(std::unique(variables.begin(), variables.end()), variables.end());
   std::erase_if(variables, [&](int v) { return treemap_.UseCount(v) == 0; });
-  const std::map<int, double> values = treemap_.Estimate(variables);
-  for (const auto& [v, value] : values) estimate_[v] = value;
+  const std::vector<double> values = treemap_.Estimate(variables);
+  for (size_t i = 0; i < variables.size(); ++i) estimate_[static_cast<size_t>(variables[i])] = values[i];
   return static_cast<int>(values.size());
 }
 

@@ -133,9 +133,9 @@ class Treemap {
   // uses are NaN). Runs Update() first. Throws std::runtime_error if an eliminated block is rank deficient
   // (some variable is not determined, §4).
   Eigen::VectorXd Estimate();
-  // Only the given variables, back-substituting only the nodes on their elimination nodes' root paths.
-  // Throws std::out_of_range for a variable no leaf uses.
-  std::map<int, double> Estimate(const std::vector<int>& variables);
+  // Only the given variables (values in the same order), back-substituting only the nodes on their
+  // elimination nodes' root paths. Throws std::out_of_range for a variable no leaf uses.
+  std::vector<double> Estimate(const std::vector<int>& variables);
   // ||A x - b||^2 at the optimum, from the residual rows the root keeps. Runs Update() first.
   double MinimumCost();
 
@@ -224,6 +224,7 @@ class Treemap {
   std::vector<char> mark_;            // per-node scratch, all zero between calls
   std::deque<int> queue_;             // nodes to optimise, FIFO
   std::vector<int> touched_;          // nodes whose lists were recomputed while recording_
+  Eigen::VectorXd scratch_;           // selective Estimate()'s back-substitution values
   bool recording_ = false;
   bool evaluating_ = false;  // tentative moves: no queueing
   int scope_ = -1;           // during a KL run: its lca, above which bookkeeping is left alone

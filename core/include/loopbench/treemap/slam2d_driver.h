@@ -83,8 +83,11 @@ struct Slam2DOptions {
   // Keep the raw measurements of leaves outside the window, so that RelinearizeAll() can relinearise them.
   bool keep_measurements = true;
   // Record the backend's tree statistics (height, largest node, memory, worst-case cost) after every step.
-  // Costs a walk over the tree, outside the timed parts.
+  // Costs a walk over the tree, outside the timed parts: O(n) per step, so off for the million-landmark run.
   bool record_tree_stats = true;
+  // Keep every step's record in trace(). Off: only the last step's record is kept (long runs aggregate it
+  // themselves).
+  bool keep_trace = true;
 
   bool IsValid(std::string* error) const;
 };
@@ -165,7 +168,8 @@ class Slam2DDriver {
   std::vector<TreemapLeaf> Leaves() const;
   Treemap& treemap() { return treemap_; }
   const Treemap& treemap() const { return treemap_; }
-  const std::vector<Slam2DStepRecord>& trace() const { return trace_; }
+  const std::vector<Slam2DStepRecord>& trace() const { return trace_; }  // empty unless keep_trace
+  const Slam2DStepRecord& last_step() const { return last_; }
   Slam2DStats stats() const;
   const Slam2DOptions& options() const { return options_; }
 
@@ -207,6 +211,7 @@ class Slam2DDriver {
   int next_var_ = 0;
   Slam2DStats counts_;
   std::vector<Slam2DStepRecord> trace_;
+  Slam2DStepRecord last_;
 };
 
 }  // namespace loopbench
