@@ -59,6 +59,12 @@ target_link_libraries(frames_test PRIVATE loopbench::plots PNG::PNG nlohmann_jso
 target_compile_definitions(frames_test PRIVATE LOOPBENCH_CLI="$<TARGET_FILE:loopbench>"
                                                LOOPBENCH_OLSON2006="$<TARGET_FILE:olson2006>")
 add_dependencies(frames_test loopbench olson2006)
+# Treemap's growing-map frames: the step observer, TreemapFrameWriter, solve and treemap_building --frames.
+loopbench_test(treemap_frames_test)
+target_link_libraries(treemap_frames_test PRIVATE loopbench::plots PNG::PNG nlohmann_json::nlohmann_json)
+target_compile_definitions(treemap_frames_test PRIVATE LOOPBENCH_CLI="$<TARGET_FILE:loopbench>"
+                                                       LOOPBENCH_TREEMAP_BUILDING="$<TARGET_FILE:treemap_building>")
+add_dependencies(treemap_frames_test loopbench treemap_building)
 
 # The chart scripts (plots/charts), with Debian's python3 and python3-matplotlib; skipped without matplotlib.
 add_test(NAME Charts.Python COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/charts_test.py)

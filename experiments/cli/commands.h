@@ -38,6 +38,8 @@ struct SolveCommandOptions {
   bool polish = false;             // run ceres from the engine's result
   std::string frames;              // iterative engines: write map frames (PNG) into this directory
   int every = 1;                   // a frame every this many iterations (and the last)
+  std::string frames_truth;        // treemap frames: ground truth drawn underneath (same ids), optional
+  std::string frames_plan;         // treemap frames: floor-plan JSON drawn underneath, optional
   int threads = 1;
   std::string command_line;
 };

@@ -71,11 +71,16 @@ int main(int argc, char** argv) {
   solve_cmd->add_flag("--marginalize-poses", solve.marginalize_poses,
                       "treemap, landmark files: let joins drop old poses (they keep their last estimate)");
   solve_cmd->add_flag("--polish", solve.polish, "Run Ceres from the engine's result");
-  solve_cmd->add_option("--frames", solve.frames,
-                        "Iterative engines: write map frames DIR/frame_00000.png, ... (for loopbench video)");
+  solve_cmd->add_option(
+      "--frames", solve.frames,
+      "Iterative engines, treemap: write map frames DIR/frame_00000.png, ... (loopbench video)");
   solve_cmd->add_option("--every", solve.every, "With --frames: a frame every N iterations (and the last)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  solve_cmd->add_option("--truth", solve.frames_truth,
+                        "treemap, with --frames: ground truth drawn underneath");
+  solve_cmd->add_option("--plan", solve.frames_plan,
+                        "treemap, with --frames: floor-plan JSON drawn underneath");
   solve_cmd
       ->add_option(
           "--relative-decrease", solve.relative_decrease,
@@ -184,18 +189,22 @@ int main(int argc, char** argv) {
           option == "--marginalize-poses")
         return treemap;
       if (option == "--init") return !treemap;  // treemap linearises incrementally from the first pose
-      if (treemap) return option == "--trace";
+      if (option == "--truth" || option == "--plan") return treemap;  // only the growing map draws them
+      if (treemap) return option == "--trace" || option == "--frames" || option == "--every";
       if (option == "--order" || option == "--seed") return sgd;
       if (option == "--max-iterations" || option == "--threads") return ceres || solve.polish;  // Ceres' own
       return !ceres;  // the iterative engines' options
     };
-    if (solve_cmd->count("--every") > 0 && solve.frames.empty()) {
-      std::cerr << "loopbench: usage error: --every needs --frames\n";
-      return 2;
+    for (const char* option : {"--every", "--truth", "--plan"}) {
+      if (solve_cmd->count(option) > 0 && solve.frames.empty()) {
+        std::cerr << "loopbench: usage error: " << option << " needs --frames\n";
+        return 2;
+      }
     }
-    for (const char* option : {"--iterations", "--seconds", "--trace", "--polish", "--relative-decrease",
-                               "--order", "--seed", "--max-iterations", "--threads", "--frames", "--every",
-                               "--init", "--window", "--sparsify", "--relinearize", "--marginalize-poses"}) {
+    for (const char* option :
+         {"--iterations", "--seconds", "--trace", "--polish", "--relative-decrease", "--order", "--seed",
+          "--max-iterations", "--threads", "--frames", "--every", "--init", "--window", "--sparsify",
+          "--relinearize", "--marginalize-poses", "--truth", "--plan"}) {
       if (solve_cmd->count(option) > 0 && !applies(option)) {
         std::cerr << "loopbench: usage error: " << option << " does not apply to --engine " << solve.engine
                   << (std::string(option) == "--max-iterations" ? " without --polish" : "") << "\n";

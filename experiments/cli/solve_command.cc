@@ -1,5 +1,6 @@
 // loopbench solve: optimise a graph with an engine and write the report JSON (same keys for every engine).
 
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -8,7 +9,9 @@
 #include "loopbench/ceres/ground_truth.h"
 #include "loopbench/io/g2o.h"
 #include "loopbench/model/chi2.h"
+#include "loopbench/plots/floor_plan.h"
 #include "loopbench/plots/frames.h"
+#include "loopbench/plots/treemap_frames.h"
 #include "loopbench/relax/gauss_seidel.h"
 #include "loopbench/relax/mlr.h"
 #include "loopbench/report/provenance.h"
@@ -91,6 +94,34 @@ IterativeSummary RunEngine(const SolveCommandOptions& o, const StoppingRule& sto
   return SolveMlr(options, problem);
 }
 
+// With --frames: a writer of the growing map, hooked into the driver's steps (outside their timing).
+std::unique_ptr<TreemapFrameWriter> TreemapFrames(const SolveCommandOptions& o, const Problem2D& problem,
+                                                  TreemapSolveOptions* options) {
+  FrameOptions frame_options;
+  frame_options.dir = o.frames;
+  frame_options.every = o.every;
+  frame_options.text = ProvenanceText(CollectProvenance({o.in, std::nullopt, o.command_line}));
+  frame_options.text["engine"] = o.engine;
+  if (std::string why; !frame_options.IsValid(&why)) throw UsageError(why);
+  Problem2D truth;
+  if (!o.frames_truth.empty()) {
+    truth = ReadInput(o.frames_truth, o.format, o.strict, nullptr);
+    frame_options.text["truth"] = o.frames_truth;
+  }
+  FloorPlan plan;
+  if (!o.frames_plan.empty()) {
+    plan = ReadFloorPlan(o.frames_plan);
+    frame_options.text["plan"] = o.frames_plan;
+  }
+  auto frames =
+      std::make_unique<TreemapFrameWriter>(frame_options, problem, o.frames_truth.empty() ? nullptr : &truth,
+                                           o.frames_plan.empty() ? nullptr : &plan);
+  options->step_observer = [writer = frames.get()](const Slam2DDriver& driver, const Slam2DStepRecord& r) {
+    writer->Observe(driver, r);
+  };
+  return frames;
+}
+
 // Treemap (treemap/solve.h): the problem fed step by step in pose id order, each new pose linearised from an
 // earlier one, so --init does not apply; "iterations" are the steps.
 void RunTreemap(const SolveCommandOptions& o, Problem2D* problem, nlohmann::json* report) {
@@ -106,6 +137,8 @@ void RunTreemap(const SolveCommandOptions& o, Problem2D* problem, nlohmann::json
   options.marginalize = o.marginalize_poses ? TreemapSolveOptions::Marginalize::kAuto
                                             : TreemapSolveOptions::Marginalize::kNo;
   if (std::string why; !options.IsValid(&why)) throw UsageError(why);
+  std::unique_ptr<TreemapFrameWriter> frames;
+  if (!o.frames.empty()) frames = TreemapFrames(o, *problem, &options);
   const TreemapSummary summary = SolveTreemap(options, problem);
   Progress(summary.BriefReport());
   nlohmann::json& r = *report;
@@ -118,6 +151,14 @@ void RunTreemap(const SolveCommandOptions& o, Problem2D* problem, nlohmann::json
   r["converged"] = summary.converged;
   r["stop_reason"] = nullptr;
   r["options"] = ToJson(options);
+  if (frames) {
+    r["options"]["frames"] = {{"dir", o.frames},
+                              {"every", o.every},
+                              {"written", frames->frames()},
+                              {"truth", o.frames_truth},
+                              {"plan", o.frames_plan}};
+    Progress("loopbench solve: wrote " + std::to_string(frames->frames()) + " frames into " + o.frames);
+  }
   nlohmann::json summary_json = ToJson(summary);
   if (!o.trace.empty()) WriteText(o.trace, summary_json["trace"].dump(1) + "\n");
   summary_json.erase("trace");

@@ -1,6 +1,7 @@
 // treemap_building: treemap on the 29-room building, three variants. See treemap_building.h.
 
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <iostream>
 
 #include "loopbench/model/input_error.h"
@@ -40,10 +41,29 @@ int main(int argc, char** argv) {
   app.add_flag("--no-optimum", no_optimum, "Skip Ceres' nonlinear optimum (and the comparisons with it)");
   app.add_flag("--no-cost-fit", no_fit, "Skip timing this machine's QRs for the cost model");
   app.add_flag("--maps", o.write_maps, "Also write each variant's final estimate as <variant>.g2o");
+  app.add_option("--frames", o.frames_dir,
+                 "Video frames of each variant's growing map into DIR/<variant>/frame_00000.png, ...");
+  app.add_option("--every", o.frames_every, "With --frames: a frame every N steps and after the last")
+      ->capture_default_str();
+  std::string frame_size;
+  app.add_option("--frame-size", frame_size, "With --frames: frame size WxH (even; default 1280x720)");
+  app.add_option("--plan", o.plan, "With --in and --frames: floor-plan JSON drawn under the frames");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
+  }
+  if ((app.count("--every") > 0 || !frame_size.empty()) && o.frames_dir.empty()) {
+    std::cerr << "treemap_building: --every and --frame-size need --frames\n";
+    return 2;
+  }
+  if (!frame_size.empty()) {
+    char x = 0, rest = 0;
+    if (std::sscanf(frame_size.c_str(), "%d%c%d%c", &o.frame_width, &x, &o.frame_height, &rest) != 3 ||
+        x != 'x') {
+      std::cerr << "treemap_building: --frame-size must be WxH, got '" << frame_size << "'\n";
+      return 2;
+    }
   }
   o.nonlinear_optimum = !no_optimum;
   o.fit_cost_model = !no_fit;

@@ -34,11 +34,15 @@ Input LoadInput(const Options& o) {
     in.seed = o.seed;
     in.world_stats = world.stats.ToJson();
     in.world_stats["options"] = b.ToJson();
+    in.plan.emplace();
+    for (const BuildingSegment& s : world.plan.walls) in.plan->walls.push_back({s.a, s.b});
+    for (const BuildingSegment& s : world.plan.doors) in.plan->doors.push_back({s.a, s.b});
     return in;
   }
   in.name = std::filesystem::path(o.in).stem().string();
   in.path = o.in;
   in.problem = ReadProblemFile(o.in, DetectFileFormat(o.in));
+  if (!o.plan.empty()) in.plan = ReadFloorPlan(o.plan);
   if (!o.truth.empty()) {
     const Problem2D truth = ReadProblemFile(o.truth, DetectFileFormat(o.truth));
     if (truth.poses.size() != in.problem.poses.size() || truth.points.size() != in.problem.points.size())
@@ -118,6 +122,12 @@ bool Options::IsValid(std::string* error) const {
     return false;
   };
   if (!truth.empty() && in.empty()) return fail("--truth needs --in");
+  if (!plan.empty() && in.empty()) return fail("--plan needs --in");
+  if (!plan.empty() && frames_dir.empty()) return fail("--plan needs --frames");
+  if (frames_every < 1) return fail("frames_every must be >= 1");
+  if (frame_width < 16 || frame_height < 16 || frame_width > 16384 || frame_height > 16384 ||
+      frame_width % 2 != 0 || frame_height % 2 != 0)
+    return fail("frame width and height must be even and in 16..16384");
   if (window < 0) return fail("window must be >= 0");
   if (!(sparsification_distance >= 0)) return fail("sparsification_distance must be >= 0");
   if (!(first_pose_variance > 0)) return fail("first_pose_variance must be > 0");
@@ -148,15 +158,20 @@ json ToJson(const Options& o) {
           {"nonlinear_optimum", o.nonlinear_optimum},
           {"fit_cost_model", o.fit_cost_model},
           {"write_maps", o.write_maps},
+          {"frames_dir", o.frames_dir},
+          {"frames_every", o.frames_every},
+          {"frame_size", {o.frame_width, o.frame_height}},
+          {"plan", o.plan},
           {"variants", o.variants}};
 }
 
 std::string Run(const Options& o) {
   const std::filesystem::path dir(o.out_dir);
   std::filesystem::create_directories(dir);
-  const Input in = LoadInput(o);
+  Input in = LoadInput(o);
   const std::vector<Slam2DStep> steps = PlanSteps(in.problem);
   const json provenance = CollectProvenance({in.path, in.seed, o.command_line});
+  in.provenance = provenance;
 
   json building;
   building["input"] = in.name;

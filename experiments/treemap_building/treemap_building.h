@@ -39,6 +39,12 @@ struct Options {
   bool nonlinear_optimum = true;  // Ceres' optimum from every start (off: the comparisons are skipped)
   bool fit_cost_model = true;     // time this machine's QRs and fit the cost model (recorded, not used)
   bool write_maps = false;        // also write each variant's final estimate as <variant>.g2o
+  // Video frames of each variant's growing map (plots/treemap_frames.h) into frames_dir/<variant>/, drawn
+  // during the instrumented run, outside Step() (so neither the results nor the timed runs change).
+  std::string frames_dir;  // empty: no frames
+  int frames_every = 100;  // a frame every N steps and after the last
+  int frame_width = 1280, frame_height = 720;
+  std::string plan;  // floor-plan JSON drawn under the frames of --in (the generated building has its own)
   std::vector<std::string> variants = {"exact", "default", "sparsified"};
   std::string command_line;
 

@@ -15,6 +15,7 @@
 #include "analysis.h"
 #include "loopbench/geometry/angles.h"
 #include "loopbench/io/format.h"
+#include "loopbench/plots/treemap_frames.h"
 #include "loopbench/treemap/solve.h"
 
 namespace loopbench::treemap_building {
@@ -66,8 +67,9 @@ struct Drive {
 // `extra`) and the pose estimates each leaf keeps as its linearisation point once it leaves the window
 // (`linearised`; approximately: the estimate the last relinearisation used). Those walks cost time inside
 // Step(), so the timed runs are not instrumented.
+// With `frames`, a frame is drawn after each Step() call, outside its clocks.
 Drive RunOnce(Slam2DOptions options, const std::vector<Slam2DStep>& steps, std::vector<StepExtra>* extra,
-              std::vector<SE2>* linearised) {
+              std::vector<SE2>* linearised, TreemapFrameWriter* frames = nullptr) {
   options.record_tree_stats = extra != nullptr;
   Drive d;
   d.driver = std::make_unique<Slam2DDriver>(options);
@@ -75,9 +77,10 @@ Drive RunOnce(Slam2DOptions options, const std::vector<Slam2DStep>& steps, std::
   for (size_t k = 0; k < steps.size(); ++k) {
     const Clock::time_point t0 = Clock::now();
     const double c0 = ThreadCpuSeconds();
-    d.driver->Step(steps[k]);
+    const Slam2DStepRecord& record = d.driver->Step(steps[k]);
     d.cpu.push_back(ThreadCpuSeconds() - c0);
     d.wall += Since(t0);
+    if (frames != nullptr) frames->Observe(*d.driver, record);
     if (extra == nullptr) continue;
     const TreemapStats s = d.driver->treemap().stats();
     (*extra)[k] = {d.driver->stats().landmarks, s.largest_passed, s.qr_count - qr, s.list_updates - lists};
@@ -89,6 +92,27 @@ Drive RunOnce(Slam2DOptions options, const std::vector<Slam2DStep>& steps, std::
     }
   }
   return d;
+}
+
+// Frames of this variant's growing map into frames_dir/<variant>/, or null without --frames.
+std::unique_ptr<TreemapFrameWriter> MakeFrameWriter(const VariantSpec& v, const Input& in, const Options& o) {
+  if (o.frames_dir.empty()) return nullptr;
+  FrameOptions f;
+  f.dir = (std::filesystem::path(o.frames_dir) / v.name).string();
+  f.every = o.frames_every;
+  f.width = o.frame_width;
+  f.height = o.frame_height;
+  f.text = ProvenanceText(in.provenance);
+  f.text["variant"] = v.name;
+  f.text["Caption"] = in.name + " (treemap, " + v.name + ")";
+  Problem2D truth;
+  if (!in.true_poses.empty()) {
+    truth = in.problem;
+    for (size_t i = 0; i < truth.poses.size(); ++i) truth.poses[i].estimate = in.true_poses[i];
+    for (size_t j = 0; j < truth.points.size(); ++j) truth.points[j].estimate = in.true_landmarks[j];
+  }
+  return std::make_unique<TreemapFrameWriter>(f, in.problem, in.true_poses.empty() ? nullptr : &truth,
+                                              in.plan ? &*in.plan : nullptr);
 }
 
 json Quantiles(std::vector<double> seconds, const char* suffix) {
@@ -115,7 +139,8 @@ VariantResult RunVariant(const VariantSpec& v, const Input& in, const std::vecto
   const Slam2DOptions driver_options = DriverOptions(v, o);
   std::vector<StepExtra> extra(steps.size());
   std::vector<SE2> linearised(steps.size(), SE2(kNaN, kNaN, kNaN));
-  Drive instrumented = RunOnce(driver_options, steps, &extra, &linearised);
+  std::unique_ptr<TreemapFrameWriter> frames = MakeFrameWriter(v, in, o);
+  Drive instrumented = RunOnce(driver_options, steps, &extra, &linearised, frames.get());
   std::vector<std::vector<Slam2DStepRecord>> traces;
   std::vector<std::vector<double>> cpus;
   std::vector<double> walls;
@@ -295,6 +320,12 @@ VariantResult RunVariant(const VariantSpec& v, const Input& in, const std::vecto
   }
   r["accuracy"] = accuracy;
   r["series"] = SeriesJson(trace, extra, o.series_every);
+  if (frames != nullptr) {
+    r["frames"] = {{"dir", (std::filesystem::path(o.frames_dir) / v.name).string()},
+                   {"every", o.frames_every},
+                   {"written", frames->frames()},
+                   {"note", "drawn during the instrumented run, after each Step() and outside its clocks"}};
+  }
   if (o.write_maps) {
     Problem2D map = in.problem;
     for (size_t i = 0; i < map.poses.size(); ++i)

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "loopbench/model/problem2d.h"
+#include "loopbench/plots/floor_plan.h"
 #include "loopbench/treemap/slam2d_driver.h"
 #include "treemap_building.h"
 
@@ -21,7 +22,9 @@ struct Input {
   std::vector<Vector2> true_landmarks;
   std::optional<std::uint64_t> seed;
   std::string path;
-  nlohmann::json world_stats;  // BuildingStats when generated
+  nlohmann::json world_stats;     // BuildingStats when generated
+  std::optional<FloorPlan> plan;  // drawn under the frames
+  nlohmann::json provenance;      // also in the frames' text chunks
 };
 
 struct VariantSpec {

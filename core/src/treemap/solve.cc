@@ -148,7 +148,10 @@ TreemapSummary SolveTreemap(const TreemapSolveOptions& options, Problem2D* probl
   const SE2 gauge_input = problem->poses[static_cast<size_t>(gauges.front())].estimate;
 
   Slam2DDriver driver(driver_options);
-  for (size_t k = 0; k < plan.order.size(); ++k) driver.Step(MakeStep(*problem, plan, k));
+  for (size_t k = 0; k < plan.order.size(); ++k) {
+    const Slam2DStepRecord& record = driver.Step(MakeStep(*problem, plan, k));
+    if (options.step_observer) options.step_observer(driver, record);
+  }
   summary.steps = static_cast<int>(plan.order.size());
   const Clock::time_point t0 = Clock::now();
   driver.EstimateAll();

@@ -6,6 +6,7 @@
 // the first pose's prior sits at its estimate in the problem (the gauge). The final estimate is written back
 // into the problem.
 
+#include <functional>
 #include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
@@ -31,6 +32,9 @@ struct TreemapSolveOptions {
   int final_relinearizations = 0;
   // `converged` when the last pass changed chi2 by at most this fraction.
   double convergence_tolerance = 1e-6;
+  // Called after every step with the driver holding that step's (selective) estimate, outside the step's
+  // timing (video frames). The driver is const, so an observer cannot change the result.
+  std::function<void(const Slam2DDriver&, const Slam2DStepRecord&)> step_observer;
 
   bool IsValid(std::string* error) const;
 };

@@ -1,0 +1,313 @@
+// Video frames of treemap's growing map: the step observer (never changes the result), TreemapFrameWriter's
+// count, scene and pixels, and `solve --engine treemap --frames` / `treemap_building --frames` run as a user
+// would.
+
+#include "loopbench/plots/treemap_frames.h"
+
+#include <gtest/gtest.h>
+#include <png.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "loopbench/io/g2o.h"
+#include "loopbench/sim/small_world.h"
+#include "loopbench/treemap/solve.h"
+
+namespace loopbench {
+namespace {
+
+namespace fs = std::filesystem;
+
+// One llvmpipe thread per test process: ctest runs the cases side by side on 2 cores.
+const bool kOneThread = (setenv("LP_NUM_THREADS", "1", 0), true);
+
+std::string Temp(const std::string& name) {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  return ::testing::TempDir() + "/treemap_frames_test_" + info->test_suite_name() + "_" + info->name() + "_" +
+         name;
+}
+
+std::string FreshDir(const std::string& name) {
+  const std::string path = Temp(name);
+  fs::remove_all(path);
+  return path;
+}
+
+struct Png {
+  bool ok = false;
+  int width = 0, height = 0;
+  std::vector<Colour> pixels;  // rows top to bottom
+  std::map<std::string, std::string> text;
+};
+
+// With libpng directly, not through the library under test.
+Png ReadPng(const std::string& path) {
+  Png r;
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) return r;
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png_create_info_struct(png);
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_read_struct(&png, &info, nullptr);
+    std::fclose(f);
+    return Png{};
+  }
+  png_init_io(png, f);
+  png_read_png(png, info, PNG_TRANSFORM_EXPAND | PNG_TRANSFORM_STRIP_16, nullptr);
+  r.width = static_cast<int>(png_get_image_width(png, info));
+  r.height = static_cast<int>(png_get_image_height(png, info));
+  const int channels = png_get_channels(png, info);
+  png_bytepp rows = png_get_rows(png, info);
+  for (int y = 0; y < r.height; ++y)
+    for (int x = 0; x < r.width; ++x) {
+      const png_bytep p = rows[y] + x * channels;
+      r.pixels.push_back({p[0], p[1], p[2], 255});
+    }
+  png_textp text = nullptr;
+  const int n = png_get_text(png, info, &text, nullptr);
+  for (int i = 0; i < n; ++i) r.text[text[i].key] = text[i].text;
+  png_destroy_read_struct(&png, &info, nullptr);
+  std::fclose(f);
+  r.ok = true;
+  return r;
+}
+
+int CountNear(const Png& png, Colour c, int tolerance = 40) {
+  int n = 0;
+  for (const Colour& p : png.pixels)
+    n += std::abs(p.r - c.r) + std::abs(p.g - c.g) + std::abs(p.b - c.b) <= tolerance;
+  return n;
+}
+
+// Trajectory and its odometry halo: the path drawn so far.
+int PathPixels(const Png& png) {
+  return CountNear(png, palette::kTrajectory) + CountNear(png, palette::kOdometry);
+}
+
+std::vector<Png> Frames(const std::string& dir) {
+  std::vector<Png> frames;
+  for (int i = 0; fs::exists(dir + "/" + FrameWriter::FrameName(i)); ++i)
+    frames.push_back(ReadPng(dir + "/" + FrameWriter::FrameName(i)));
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) files += entry.is_regular_file();
+  EXPECT_EQ(files, static_cast<int>(frames.size())) << "stray files in " << dir;
+  return frames;
+}
+
+// Landmarks and loop closures, 47 poses: 47 is prime, so no `every` below divides the step count.
+SmallWorld World() {
+  SmallWorldOptions o;
+  o.poses = 47;
+  o.landmarks = 15;
+  o.seed = 4;
+  return GenerateSmallWorld(o);
+}
+
+Problem2D Truth(const SmallWorld& world) {
+  Problem2D truth = world.problem;
+  for (size_t i = 0; i < truth.poses.size(); ++i) truth.poses[i].estimate = world.true_poses[i];
+  for (size_t j = 0; j < truth.points.size(); ++j) truth.points[j].estimate = world.true_points[j];
+  return truth;
+}
+
+bool SameBits(const Problem2D& a, const Problem2D& b) {
+  if (a.poses.size() != b.poses.size() || a.points.size() != b.points.size()) return false;
+  for (size_t i = 0; i < a.poses.size(); ++i) {
+    const double x[3] = {a.poses[i].estimate.x(), a.poses[i].estimate.y(), a.poses[i].estimate.theta()};
+    const double y[3] = {b.poses[i].estimate.x(), b.poses[i].estimate.y(), b.poses[i].estimate.theta()};
+    if (std::memcmp(x, y, sizeof x) != 0) return false;
+  }
+  for (size_t j = 0; j < a.points.size(); ++j)
+    if (std::memcmp(a.points[j].estimate.data(), b.points[j].estimate.data(), 2 * sizeof(double)) != 0)
+      return false;
+  return true;
+}
+
+TEST(TreemapFrameWriter, WritesCeilStepsOverEveryFramesOfAGrowingPathWithoutChangingTheResult) {
+  const SmallWorld world = World();
+  const Problem2D truth = Truth(world);
+  const int steps = static_cast<int>(world.problem.poses.size());
+  FrameOptions f;
+  f.dir = FreshDir("frames");
+  f.every = 10;
+  f.width = 256;
+  f.height = 192;
+  f.text = {{"git_sha", "abc"}};
+  fs::create_directories(f.dir);
+  for (int i = 0; i < 9; ++i) std::ofstream(f.dir + "/" + FrameWriter::FrameName(i)) << "an earlier run";
+  TreemapFrameWriter frames(f, world.problem, &truth);
+
+  Problem2D with = world.problem, without = world.problem;
+  TreemapSolveOptions options;
+  std::vector<size_t> trajectory_sizes, landmark_counts;
+  options.step_observer = [&](const Slam2DDriver& driver, const Slam2DStepRecord& record) {
+    frames.Observe(driver, record);
+    const MapScene scene = frames.Scene(driver);
+    trajectory_sizes.push_back(scene.trajectory.size());
+    landmark_counts.push_back(scene.landmarks.size());
+    // The frame shows the step's own estimate: the newest pose where the driver has it.
+    const Vector2 newest = driver.PoseEstimate(record.pose).translation();
+    EXPECT_EQ(scene.trajectory.back(), newest);
+  };
+  const TreemapSummary s_with = SolveTreemap(options, &with);
+  options.step_observer = nullptr;
+  const TreemapSummary s_without = SolveTreemap(options, &without);
+  EXPECT_TRUE(SameBits(with, without));  // frames never change the result
+  EXPECT_EQ(s_with.final_chi2, s_without.final_chi2);
+
+  ASSERT_EQ(static_cast<int>(trajectory_sizes.size()), steps);
+  for (int k = 0; k < steps; ++k)
+    EXPECT_EQ(trajectory_sizes[static_cast<size_t>(k)], static_cast<size_t>(k + 1));
+  EXPECT_EQ(landmark_counts.back(), world.problem.points.size());
+  EXPECT_LE(landmark_counts.front(), landmark_counts.back());
+
+  const int expected = (steps + f.every - 1) / f.every;  // steps 10, 20, 30, 40 and the last, 47
+  EXPECT_EQ(frames.frames(), expected);
+  const std::vector<Png> written = Frames(f.dir);
+  ASSERT_EQ(static_cast<int>(written.size()), expected);
+  const char* step_names[] = {"10", "20", "30", "40", "47"};
+  int previous_path = 0;
+  for (size_t i = 0; i < written.size(); ++i) {
+    const Png& png = written[i];
+    ASSERT_TRUE(png.ok) << i;
+    EXPECT_EQ(png.width, 256);
+    EXPECT_EQ(png.height, 192);
+    EXPECT_EQ(png.text.at("step"), step_names[i]);
+    EXPECT_EQ(png.text.at("steps"), std::to_string(steps));
+    EXPECT_EQ(png.text.at("frame"), std::to_string(i));
+    EXPECT_EQ(png.text.at("git_sha"), "abc");
+    EXPECT_EQ(png.text.at("WorldBounds"), written[0].text.at("WorldBounds"));  // no jumps
+    EXPECT_NE(png.text.at("Caption").find("step " + std::string(step_names[i]) + " of 47"),
+              std::string::npos);
+    EXPECT_NE(png.text.at("Caption").find(" ms"), std::string::npos);  // the step time
+    // The path grows: more path-coloured pixels in every frame; the current pose is highlighted.
+    const int path = PathPixels(png);
+    EXPECT_GT(path, previous_path) << "frame " << i;
+    previous_path = path;
+    EXPECT_GE(CountNear(png, palette::kCurrentPose), 20) << "frame " << i;
+    EXPECT_GT(CountNear(png, palette::kLandmark), 0) << "frame " << i;
+  }
+  EXPECT_EQ(written.back().text.at("landmarks"), std::to_string(world.problem.points.size()));
+}
+
+TEST(TreemapFrameWriter, DrawsTheFloorPlanAndRejectsAStepTwice) {
+  const SmallWorld world = World();
+  FloorPlan plan;
+  plan.walls = {{Vector2(-5, -5), Vector2(5, -5)}, {Vector2(5, -5), Vector2(5, 5)}};
+  FrameOptions f;
+  f.dir = FreshDir("frames");
+  f.every = 1000;  // only the last step's frame
+  f.width = f.height = 128;
+  TreemapFrameWriter frames(f, world.problem, nullptr, &plan);
+  EXPECT_LE(frames.world().min_x, -5.0);  // the plan is inside the fixed bounds
+  TreemapSolveOptions options;
+  bool twice_rejected = false;
+  options.step_observer = [&](const Slam2DDriver& driver, const Slam2DStepRecord& record) {
+    frames.Observe(driver, record);
+    if (record.step == 0) {
+      try {
+        frames.Observe(driver, record);
+      } catch (const std::invalid_argument&) {
+        twice_rejected = true;
+      }
+    }
+  };
+  Problem2D problem = world.problem;
+  SolveTreemap(options, &problem);
+  EXPECT_TRUE(twice_rejected);
+  const std::vector<Png> written = Frames(f.dir);
+  ASSERT_EQ(written.size(), 1u);
+  EXPECT_GT(CountNear(written[0], palette::kWall), 20);
+}
+
+// The commands, run as a user would.
+int RunCommand(const std::string& command) {
+  const int status = std::system((command + " >" + Temp("out") + " 2>" + Temp("err")).c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+TEST(TreemapFramesCli, SolveWritesFramesAndTheSameMapAsWithout) {
+  const SmallWorld world = World();
+  const std::string in = Temp("world.g2o"), truth = Temp("truth.g2o"), plan = Temp("plan.json");
+  WriteG2oFile(world.problem, in);
+  WriteG2oFile(Truth(world), truth);
+  std::ofstream(plan) << R"({"walls": [[-5, -5, 5, -5]]})";
+  const std::string dir = FreshDir("frames"), report = Temp("report.json");
+  const std::string solve = std::string(LOOPBENCH_CLI) + " solve --engine treemap --in " + in;
+  ASSERT_EQ(RunCommand(solve + " --out " + Temp("plain.g2o")), 0);
+  ASSERT_EQ(RunCommand(solve + " --out " + Temp("framed.g2o") + " --frames " + dir + " --every 5 --truth " +
+                       truth + " --plan " + plan + " --report " + report),
+            0)
+      << ReadText(Temp("err"));
+  EXPECT_EQ(ReadText(Temp("plain.g2o")), ReadText(Temp("framed.g2o")));  // bit for bit
+
+  const std::vector<Png> frames = Frames(dir);
+  ASSERT_EQ(frames.size(), 10u);  // ceil(47 / 5): steps 5, 10, ..., 45 and 47
+  for (const Png& f : frames) {
+    EXPECT_TRUE(f.ok);
+    EXPECT_EQ(f.width, 1280);
+    EXPECT_EQ(f.height, 720);
+    EXPECT_EQ(f.text.at("engine"), "treemap");
+    EXPECT_EQ(f.text.at("input"), in);
+    EXPECT_EQ(f.text.at("truth"), truth);
+    EXPECT_EQ(f.text.at("input_sha256").size(), 64u);
+    EXPECT_GT(CountNear(f, palette::kTruthTrajectory), 0);
+    EXPECT_GT(CountNear(f, palette::kWall), 0);
+  }
+  EXPECT_EQ(frames.back().text.at("step"), "47");
+  std::ifstream r(report);
+  const nlohmann::json j = nlohmann::json::parse(r);
+  EXPECT_EQ(j["options"]["frames"]["written"], 10);
+  EXPECT_EQ(j["options"]["frames"]["every"], 5);
+}
+
+TEST(TreemapFramesCli, FrameOptionsAreUsageErrorsWhereTheyDoNotApply) {
+  const std::string in = Temp("world.g2o");
+  WriteG2oFile(World().problem, in);
+  const std::string solve = std::string(LOOPBENCH_CLI) + " solve --in " + in;
+  EXPECT_EQ(RunCommand(solve + " --engine treemap --truth " + in), 2);  // --truth needs --frames
+  EXPECT_EQ(RunCommand(solve + " --engine treemap --every 3"), 2);
+  EXPECT_EQ(RunCommand(solve + " --engine sgd --frames " + Temp("f") + " --plan " + Temp("p.json")), 2);
+  EXPECT_EQ(RunCommand(solve + " --engine treemap --frames " + Temp("f") + " --plan " + Temp("missing.json")),
+            3);
+}
+
+TEST(TreemapFramesCli, TreemapBuildingWritesFramesPerVariant) {
+  const SmallWorld world = World();
+  const std::string in = Temp("world.g2o"), truth = Temp("truth.g2o");
+  WriteG2oFile(world.problem, in);
+  WriteG2oFile(Truth(world), truth);
+  const std::string frames = FreshDir("frames"), out = FreshDir("results");
+  ASSERT_EQ(RunCommand(std::string(LOOPBENCH_TREEMAP_BUILDING) + " --in " + in + " --truth " + truth +
+                       " --variants exact --repetitions 0 --no-optimum --no-cost-fit --relinearize 0 --out " +
+                       out + " --frames " + frames + " --every 20 --frame-size 128x96"),
+            0)
+      << ReadText(Temp("err"));
+  const std::vector<Png> written = Frames(frames + "/exact");
+  ASSERT_EQ(written.size(), 3u);  // steps 20, 40, 47
+  for (const Png& f : written) {
+    EXPECT_TRUE(f.ok);
+    EXPECT_EQ(f.width, 128);
+    EXPECT_EQ(f.height, 96);
+    EXPECT_EQ(f.text.at("variant"), "exact");
+  }
+  std::ifstream r(out + "/exact.json");
+  EXPECT_EQ(nlohmann::json::parse(r)["frames"]["written"], 3);
+  EXPECT_EQ(RunCommand(std::string(LOOPBENCH_TREEMAP_BUILDING) + " --every 3"), 2);  // needs --frames
+}
+
+}  // namespace
+}  // namespace loopbench
