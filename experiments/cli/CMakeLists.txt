@@ -5,6 +5,7 @@ add_executable(loopbench
   stats_command.cc
   convert_command.cc
   generate_command.cc
+  generate_million_command.cc
   render_command.cc
 )
 target_link_libraries(loopbench PRIVATE loopbench::core loopbench::sim loopbench::plots CLI11::CLI11)

@@ -92,6 +92,19 @@ struct GenerateBuildingCommandOptions {
 };
 int RunGenerateBuilding(const GenerateBuildingCommandOptions& options);
 
+// loopbench generate million: the million-landmark towers (sim/million.h), streamed -> DIR/world.g2o (dead
+// reckoning; landmarks from their first observation), DIR/truth.g2o (ground truth, same edges),
+// DIR/plan.json (the ground floors; each tower's ground and upper story under "stories"), DIR/world.json
+// (options, stats, the original run's numbers, provenance).
+struct GenerateMillionCommandOptions {
+  std::uint64_t seed = 2;
+  int towers = 4;
+  int stories = 100;
+  std::string out;  // directory
+  std::string command_line;
+};
+int RunGenerateMillion(const GenerateMillionCommandOptions& options);
+
 // loopbench render: a PNG map (render_command.cc). Provenance goes into the PNG's text chunks.
 struct RenderCommandOptions {
   std::string in;

@@ -149,6 +149,15 @@ int main(int argc, char** argv) {
   building_cmd->add_option("--seed", building.seed, "Random seed")->capture_default_str();
   building_cmd->add_option("--out", building.out, "Output directory")->required();
 
+  GenerateMillionCommandOptions million;
+  million.command_line = command_line;
+  CLI::App* million_cmd = generate_cmd->add_subcommand(
+      "million", "The million-landmark towers, streamed: world.g2o, truth.g2o, plan.json, world.json");
+  million_cmd->add_option("--seed", million.seed, "Random seed")->capture_default_str();
+  million_cmd->add_option("--towers", million.towers, "Towers side by side")->capture_default_str();
+  million_cmd->add_option("--stories", million.stories, "Stories per tower")->capture_default_str();
+  million_cmd->add_option("--out", million.out, "Output directory")->required();
+
   RenderCommandOptions render;
   render.command_line = command_line;
   CLI::App* render_cmd = app.add_subcommand(
@@ -220,6 +229,7 @@ int main(int argc, char** argv) {
     if (small_cmd->parsed()) return RunGenerateSmall(small);
     if (manhattan_cmd->parsed()) return RunGenerateManhattan(manhattan);
     if (building_cmd->parsed()) return RunGenerateBuilding(building);
+    if (million_cmd->parsed()) return RunGenerateMillion(million);
     if (render_cmd->parsed()) return RunRender(render);
     if (video_cmd->parsed()) return RunVideo(video);
   } catch (const loopbench::InputError& e) {

@@ -116,20 +116,25 @@ void LandmarkLine(const Vector2& p, const Vector2& q, const Vector2& offset, Ran
   }
 }
 
-// Waypoints of one room visit from the corridor, for a robot travelling along u.
-void VisitRoom(const Room& room, const Vector2& u, std::vector<Vector2>* w) {
+// Waypoints of one room visit from the corridor, for a robot travelling along u; `enter` and `leave`
+// add the corridor centre-line point in front of the door.
+void VisitRoom(const Room& room, const Vector2& u, bool enter, bool leave, std::vector<Vector2>* w) {
   const Vector2 n = room.inward;
   const double width = std::abs(u.x()) > 0.5 ? room.r.x1 - room.r.x0 : room.r.y1 - room.r.y0;
   const double depth = std::abs(n.x()) > 0.5 ? room.r.x1 - room.r.x0 : room.r.y1 - room.r.y0;
   const Vector2 c = room.door - n * (kCorridorWidth / 2);
   const Vector2 front = room.door + n * kInset;
   const Vector2 side = u * (width / 2 - kInset), deep = n * (depth - 2 * kInset);
-  w->insert(w->end(),
-            {c, front, front - side, front - side + deep, front + side + deep, front + side, front, c});
+  if (enter) w->push_back(c);
+  w->insert(w->end(), {front, front - side, front - side + deep, front + side + deep, front + side, front});
+  if (leave) w->push_back(c);
 }
 
-// The corridor leg a -> b with the visits of every room whose door opens on it.
+// The corridor leg a -> b with the visits of every room whose door opens on it. Where the next door is
+// nearly opposite, the robot crosses the corridor straight from one room into the other, so that no
+// corner is sharper than the rounding radius allows.
 void Leg(const Vector2& a, const Vector2& b, const std::vector<Room>& rooms, std::vector<Vector2>* w) {
+  constexpr double kCrossDirectly = 1.5;  // m along the corridor between opposite doors
   const double length = (b - a).norm();
   const Vector2 u = (b - a) / length;
   std::vector<std::pair<double, int>> on_leg;
@@ -141,7 +146,13 @@ void Leg(const Vector2& a, const Vector2& b, const std::vector<Room>& rooms, std
     }
   }
   std::sort(on_leg.begin(), on_leg.end());
-  for (const auto& [s, r] : on_leg) VisitRoom(rooms[r], u, w);
+  auto crosses = [&](size_t i) {  // from room i straight into room i + 1
+    return i + 1 < on_leg.size() && on_leg[i + 1].first - on_leg[i].first < kCrossDirectly &&
+           rooms[on_leg[i].second].inward.dot(rooms[on_leg[i + 1].second].inward) < 0;
+  };
+  for (size_t i = 0; i < on_leg.size(); ++i) {
+    VisitRoom(rooms[on_leg[i].second], u, i == 0 || !crosses(i - 1), !crosses(i), w);
+  }
   w->push_back(b);
 }
 
