@@ -149,8 +149,11 @@ MapScene TreemapFrameWriter::Scene(const Slam2DDriver& driver) const {
       scene.landmarks_truth.push_back(truth_point_[static_cast<size_t>(j)]);
   }
   scene.caption = source_ + ": step " + std::to_string(steps_observed()) + " of " +
-                  std::to_string(total_steps_) + ", " + std::to_string(scene.landmarks.size()) +
-                  " landmarks, " + std::to_string(scene.loop_closures.size()) + " loop closures";
+                  std::to_string(total_steps_) + ", " + std::to_string(scene.landmarks.size()) + " landmarks";
+  // Landmark worlds close their loops through re-observed landmarks, not edges: "0 loop closures" would
+  // mislead.
+  if (!scene.loop_closures.empty())
+    scene.caption += ", " + std::to_string(scene.loop_closures.size()) + " loop closures";
   return scene;
 }
 
