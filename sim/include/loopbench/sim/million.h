@@ -4,10 +4,17 @@
 // identical stories joined by elevators, the robot driving through them step by step. Mapping stays 2-D:
 // every story of a tower lies on the same plane coordinates and is told apart only by its level.
 //
-// Story (procedural, standing in for the Bremen MZH level-3 floor plan): about 85 m x 92 m, a corridor
-// loop with an elevator on its east and on its west side, walls whose landmarks sit every 0.5-0.7 m
-// (about 2,580 per story). The towers lie side by side in the plane; the ground floor (story 0) joins
-// them by a corridor, so that the final return to the start closes the big loops.
+// Story (procedural, standing in for the Bremen MZH level-3 floor plan; million_plan.cc): 85 m x 92 m, a
+// 2 m corridor ring between an outer and an inner band of 136 rooms (about 4 m x 6 m, one door each),
+// an elevator opening onto the ring's east and west legs, an entrance passage through the south band.
+// Landmarks stand 0.15 m off the rooms' side walls (and a few corridor walls) every 0.5-0.7 m, spacing
+// drawn from the seed: 2,617 per story, the same positions on every story and in every tower. The path
+// follows the ring counter-clockwise and drives a rectangle 0.9 m inside every room it passes, rounded
+// corners of 0.5 m, one step per step_length of arc: one loop is 8,448 steps, 2,306 m, 4.0 observations
+// per step, and it sees 2,604 of the 2,617 landmarks (the original: 8,398 steps, 2,305 m, 3.9, 2,568 of
+// 2,582). Towers stand every 100 m in x; on the ground floor (story 0) their passages open onto a corridor
+// that joins them, so that the final return to the start closes the big loops. Corridor landmarks belong to
+// the ground floor of the tower whose 100 m share of x holds them.
 //
 // Schedule (the original's 880 ELEVATETO transitions): per tower, up 0 -> 99, each story visit driving
 // from one elevator to the other (half of the story's loop), counter-clockwise; down 99 -> 90 -> 80 ->
