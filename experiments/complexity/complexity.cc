@@ -1,0 +1,267 @@
+#include "complexity.h"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "loopbench/report/provenance.h"
+#include "summary.h"
+#include "worlds.h"
+
+namespace loopbench::complexity {
+namespace {
+
+using nlohmann::json;
+
+// One pass over the world: its size, and how long generating it takes (not charged to any engine).
+json CountWorld(const WorldSpec& spec) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::unique_ptr<StepStream> stream = OpenWorld(spec);
+  WorldStep w;
+  int n = 0, steps = 0, first_level = 0, last_level = 0, level_changes = 0;
+  std::int64_t observations = 0;
+  while (stream->Next(&w)) {
+    if (steps == 0) first_level = last_level = w.level;
+    if (w.level != last_level) ++level_changes, last_level = w.level;
+    ++steps;
+    observations += static_cast<std::int64_t>(w.observations.size());
+    for (const EkfObservation& o : w.observations) n = std::max(n, o.landmark + 1);
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return {{"n_landmarks", n},
+          {"p_steps", steps - 1},
+          {"poses", steps},
+          {"observations", observations},
+          {"m_measurement_rows", 2 * observations},
+          {"level_changes", level_changes},
+          {"first_level", first_level},
+          {"generation_seconds", seconds}};
+}
+
+// (x, y) of a series over the worlds: x at `x_pointer`, y at `y_pointer`, where both exist and are
+// positive numbers.
+void Collect(const json& worlds, const char* x_pointer, const char* y_pointer, std::vector<double>* x,
+             std::vector<double>* y) {
+  const json::json_pointer px(x_pointer), py(y_pointer);
+  for (const json& w : worlds) {
+    if (!w.contains(px) || !w.contains(py) || !w.at(px).is_number() || !w.at(py).is_number()) continue;
+    x->push_back(w.at(px).get<double>());
+    y->push_back(w.at(py).get<double>());
+  }
+}
+
+json FitJson(const std::string& what, const std::string& unit, const std::vector<double>& x,
+             const std::vector<double>& y, const std::string& against = "n") {
+  const PowerFit f = FitPower(x, y);
+  json j = {{"series", what}, {"unit", unit}, {"against", against}, {"points", f.points}, {"x", x}, {"y", y}};
+  if (f.points >= 2) {
+    j["exponent"] = f.exponent;
+    j["coefficient"] = f.coefficient;
+    j["r2"] = f.r2;
+  } else {
+    j["exponent"] = nullptr;
+    j["note"] = "fewer than two worlds";
+  }
+  return j;
+}
+
+}  // namespace
+
+Options Options::Quick() {
+  Options o;
+  o.worlds = {"building:100", "building:200", "building:400"};
+  o.ekf.max_seconds = 10;
+  o.ceres_max_seconds = 10;
+  o.quick = true;
+  return o;
+}
+
+bool Options::IsValid(std::string* error) const {
+  auto fail = [error](const std::string& why) {
+    if (error) *error = why;
+    return false;
+  };
+  if (worlds.empty()) return fail("no world to run");
+  for (const std::string& w : worlds) {
+    try {
+      ParseWorldSpec(w, 0);
+    } catch (const std::invalid_argument& e) {
+      return fail(e.what());
+    }
+  }
+  if (out_dir.empty()) return fail("out_dir must be given");
+  if (ekf.max_landmarks < 1 || !(ekf.max_seconds > 0)) return fail("EKF budget must be positive");
+  if (!(ceres_max_seconds > 0) || ceres_max_iterations < 1) return fail("Ceres budget must be positive");
+  if (!(treemap.sparsification_distance >= 0)) return fail("sparsification_distance must be >= 0");
+  return true;
+}
+
+json ToJson(const Options& o) {
+  return {{"seed", o.seed},
+          {"million_seed", o.million_seed},
+          {"worlds", o.worlds},
+          {"out_dir", o.out_dir},
+          {"treemap",
+           {{"sparsification_distance", o.treemap.sparsification_distance},
+            {"memory_every", o.treemap.memory_every}}},
+          {"ekf", {{"max_landmarks", o.ekf.max_landmarks}, {"max_seconds", o.ekf.max_seconds}}},
+          {"run_ekf", o.run_ekf},
+          {"run_ceres", o.run_ceres},
+          {"ceres_max_seconds", o.ceres_max_seconds},
+          {"ceres_max_iterations", o.ceres_max_iterations},
+          {"quick", o.quick},
+          {"million_world_built_in", MillionWorldAvailable()}};
+}
+
+PowerFit FitPower(const std::vector<double>& x, const std::vector<double>& y) {
+  std::vector<double> lx, ly;
+  for (size_t i = 0; i < std::min(x.size(), y.size()); ++i) {
+    if (x[i] > 0 && y[i] > 0) lx.push_back(std::log(x[i])), ly.push_back(std::log(y[i]));
+  }
+  PowerFit f;
+  f.points = static_cast<int>(lx.size());
+  if (f.points < 2) return f;
+  const double k = static_cast<double>(lx.size());
+  double mx = 0, my = 0;
+  for (size_t i = 0; i < lx.size(); ++i) mx += lx[i] / k, my += ly[i] / k;
+  double sxx = 0, sxy = 0, syy = 0;
+  for (size_t i = 0; i < lx.size(); ++i) {
+    sxx += (lx[i] - mx) * (lx[i] - mx), sxy += (lx[i] - mx) * (ly[i] - my),
+        syy += (ly[i] - my) * (ly[i] - my);
+  }
+  if (sxx <= 0) return f;
+  f.exponent = sxy / sxx;
+  f.coefficient = std::exp(my - f.exponent * mx);
+  f.r2 = syy > 0 ? sxy * sxy / (sxx * syy) : 1.0;
+  return f;
+}
+
+std::string Run(const Options& o) {
+  const std::filesystem::path dir(o.out_dir);
+  std::filesystem::create_directories(dir);
+  json worlds = json::array();
+  std::string ekf_skip, ceres_skip_world;
+  double ceres_prev_seconds = 0, ceres_prev_n = 0;
+  for (const std::string& text : o.worlds) {
+    WorldSpec spec = ParseWorldSpec(text, o.seed);
+    if (spec.kind == "million") spec.seed = o.million_seed;
+    json w = {{"world", spec.Id()}, {"kind", spec.kind}, {"seed", spec.seed}};
+    if (spec.kind == "million" && !MillionWorldAvailable()) {
+      w["skipped"] = "sim/million is not part of this build";
+      worlds.push_back(w);
+      continue;
+    }
+    Progress(spec.Id() + ": counting");
+    w["counts"] = CountWorld(spec);
+    const int n = w["counts"]["n_landmarks"];
+    w["n"] = n;
+    Progress(spec.Id() + ": treemap (n = " + std::to_string(n) + ")");
+    const EngineResult treemap = RunTreemap(spec, o.treemap);
+    w["treemap"] = treemap.json;
+
+    EngineResult ekf;
+    if (!o.run_ekf) {
+      w["ekf"] = {{"skipped", "--no-ekf"}};
+    } else if (!ekf_skip.empty()) {
+      w["ekf"] = {{"skipped", ekf_skip}};
+    } else if (n > o.ekf.max_landmarks) {
+      ekf_skip = "n > max_landmarks = " + std::to_string(o.ekf.max_landmarks);
+      w["ekf"] = {{"skipped", ekf_skip}};
+    } else {
+      Progress(spec.Id() + ": ekf");
+      ekf = RunEkf(spec, o.ekf);
+      w["ekf"] = ekf.json;
+      if (!ekf.complete) ekf_skip = "the EKF hit its budget on " + spec.Id();
+    }
+
+    EngineResult ceres;
+    const double predicted = ceres_prev_n > 0 ? ceres_prev_seconds * std::pow(n / ceres_prev_n, 1.5) : 0.0;
+    if (!o.run_ceres) {
+      w["ceres"] = {{"skipped", "--no-ceres"}};
+    } else if (!ceres_skip_world.empty() || predicted > o.ceres_max_seconds) {
+      if (ceres_skip_world.empty()) ceres_skip_world = spec.Id();
+      w["ceres"] = {
+          {"skipped",
+           "predicted above ceres_max_seconds (from the last solved world, n^1.5) since " + ceres_skip_world},
+          {"predicted_seconds", predicted}};
+    } else {
+      Progress(spec.Id() + ": ceres");
+      ceres = RunCeres(spec, o.ceres_max_iterations);
+      w["ceres"] = ceres.json;
+      ceres_prev_seconds = ceres.json["cpu_seconds"];
+      ceres_prev_n = n;
+    }
+    if (ceres.complete) {
+      if (treemap.complete)
+        w["treemap"]["map_difference_to_ceres"] = MapDifference(treemap.landmarks, ceres.landmarks);
+      if (ekf.complete) w["ekf"]["map_difference_to_ceres"] = MapDifference(ekf.landmarks, ceres.landmarks);
+    }
+    worlds.push_back(w);
+  }
+
+  // Each fit's points also go to "series" under a key, for the charts (plots/charts/specs/complexity_*.json).
+  json fits = json::array(), series = json::object();
+  auto add = [&](const std::string& key, json f) {
+    series[key] = {{"x", f["x"]}, {"y", f["y"]}};
+    f["key"] = key;
+    fits.push_back(std::move(f));
+  };
+  auto fit = [&](const std::string& key, const std::string& what, const std::string& unit, const char* x,
+                 const char* y, const std::string& against = "n") {
+    std::vector<double> xs, ys;
+    Collect(worlds, x, y, &xs, &ys);
+    add(key, FitJson(what, unit, xs, ys, against));
+  };
+  fit("treemap_median_step_ms", "treemap median step", "ms", "/n", "/treemap/median_step_ms");
+  fit("treemap_p90_step_ms", "treemap p90 step", "ms", "/n", "/treemap/p90_step_ms");
+  fit("treemap_slowest_step_ms", "treemap slowest step", "ms", "/n", "/treemap/slowest_step_ms");
+  fit("treemap_full_estimate_ms", "treemap full estimate", "ms", "/n", "/treemap/full_estimate_ms");
+  fit("treemap_memory_bytes", "treemap memory", "bytes", "/n", "/treemap/memory_bytes");
+  fit("ekf_step_ms", "EKF step at the final n (mean of the last 10 %)", "ms", "/ekf/landmarks_reached",
+      "/ekf/late_mean_step_ms");
+  fit("ekf_covariance_bytes", "EKF covariance memory", "bytes", "/ekf/landmarks_reached",
+      "/ekf/summary/covariance_bytes");
+  fit("ceres_solve_ms", "Ceres batch solve", "ms", "/n", "/ceres/cpu_ms");
+  // Ceres against the number of variables (n + p in the seed's notation).
+  fit("ceres_solve_ms_by_variables", "Ceres batch solve", "ms", "/ceres/variables", "/ceres/cpu_ms",
+      "variables (3 p + 2 n)");
+  // Within one run: the EKF's step time against the state size as it grows (largest complete run, bins with
+  // n >= 30 so that the constant per-step overhead does not dominate).
+  for (auto it = worlds.rbegin(); it != worlds.rend(); ++it) {
+    if (!it->contains("ekf") || !(*it)["ekf"].value("complete", false)) continue;
+    const json& p = (*it)["ekf"]["profile"];
+    std::vector<double> xs, ys;
+    for (size_t i = 0; i < p["n"].size(); ++i) {
+      if (p["n"][i].get<double>() < 30) continue;
+      xs.push_back(p["n"][i]);
+      ys.push_back(p["mean_step_ms"][i]);
+    }
+    add("ekf_step_ms_within_run", FitJson("EKF step within the run on " + (*it)["world"].get<std::string>(),
+                                          "ms", xs, ys, "n at the step (binned)"));
+    break;
+  }
+
+  json result = {{"experiment", "complexity"},
+                 {"provenance", CollectProvenance({"", std::nullopt, o.command_line})},
+                 {"options", ToJson(o)},
+                 {"worlds", worlds},
+                 {"fits", fits},
+                 {"series", series}};
+  const std::string md = SummaryMarkdown(result);
+  {
+    std::ofstream out(dir / "complexity.json");
+    if (!out) throw std::runtime_error("cannot write " + (dir / "complexity.json").string());
+    out << result.dump(1) << "\n";
+  }
+  {
+    std::ofstream out(dir / "summary.md");
+    if (!out) throw std::runtime_error("cannot write " + (dir / "summary.md").string());
+    out << md;
+  }
+  return md;
+}
+
+}  // namespace loopbench::complexity

@@ -1,0 +1,271 @@
+#include "engines.h"
+
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "loopbench/ceres/ground_truth.h"
+#include "loopbench/ekf/ekf_slam2d.h"
+#include "loopbench/treemap/slam2d_driver.h"
+#include "loopbench/treemap/solve.h"
+
+namespace loopbench::complexity {
+namespace {
+
+using nlohmann::json;
+
+json StepTimes(std::vector<double> seconds) {
+  if (seconds.empty()) return json::object();
+  double sum = 0;
+  for (double t : seconds) sum += t;
+  const size_t slowest =
+      static_cast<size_t>(std::max_element(seconds.begin(), seconds.end()) - seconds.begin());
+  const double slowest_s = seconds[slowest];
+  std::sort(seconds.begin(), seconds.end());
+  const auto q = [&](double f) {
+    return 1e3 * seconds[static_cast<size_t>(f * static_cast<double>(seconds.size() - 1))];
+  };
+  return {{"median_step_ms", q(0.5)}, {"p90_step_ms", q(0.9)},
+          {"p99_step_ms", q(0.99)},   {"slowest_step_ms", 1e3 * slowest_s},
+          {"slowest_step", slowest},  {"mean_step_ms", 1e3 * sum / static_cast<double>(seconds.size())},
+          {"steps_seconds", sum},     {"steps", seconds.size()}};
+}
+
+// Landmark count as the stream reveals ids (dense, in order of first sighting).
+struct LandmarkCounter {
+  int Add(const std::vector<EkfObservation>& observations) {
+    for (const EkfObservation& o : observations) count = std::max(count, o.landmark + 1);
+    return count;
+  }
+  int count = 0;
+};
+
+}  // namespace
+
+double ThreadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+void Progress(const std::string& line) {
+  if (isatty(STDERR_FILENO) && std::getenv("CI") == nullptr) std::cerr << "complexity: " << line << "\n";
+}
+
+void StepProfile::Add(int landmarks, double seconds) {
+  // Bin b holds n in [10^(b/8), 10^((b+1)/8)).
+  const int b =
+      landmarks < 1 ? 0 : static_cast<int>(std::floor(8.0 * std::log10(static_cast<double>(landmarks))));
+  if (static_cast<int>(bins.size()) <= b) bins.resize(static_cast<size_t>(b) + 1);
+  Bin& bin = bins[static_cast<size_t>(b)];
+  if (bin.steps == 0) bin.n_min = landmarks;
+  bin.n_min = std::min(bin.n_min, landmarks);
+  bin.n_max = std::max(bin.n_max, landmarks);
+  ++bin.steps;
+  bin.sum += seconds;
+  bin.max = std::max(bin.max, seconds);
+}
+
+json StepProfile::ToJson() const {
+  json n = json::array(), steps = json::array(), mean = json::array(), max = json::array();
+  for (const Bin& b : bins) {
+    if (b.steps == 0) continue;
+    n.push_back(0.5 * (b.n_min + b.n_max));
+    steps.push_back(b.steps);
+    mean.push_back(1e3 * b.sum / static_cast<double>(b.steps));
+    max.push_back(1e3 * b.max);
+  }
+  return {{"n", n}, {"steps", steps}, {"mean_step_ms", mean}, {"max_step_ms", max}};
+}
+
+EngineResult RunTreemap(const WorldSpec& world, const TreemapRunOptions& o) {
+  Slam2DOptions d;
+  d.marginalize_poses = true;
+  d.sparsify = true;
+  d.sparsification_distance = o.sparsification_distance;
+  d.step_estimate = Slam2DOptions::StepEstimate::kLevel;
+  d.keep_measurements = false;
+  d.record_tree_stats = false;
+  Slam2DDriver driver(d);
+  std::unique_ptr<StepStream> stream = OpenWorld(world);
+  WorldStep w;
+  Slam2DStep s;
+  LandmarkCounter n;
+  StepProfile profile;
+  std::vector<double> cpu;
+  json memory = {{"n", json::array()}, {"bytes", json::array()}};
+  std::size_t peak_memory = 0;
+  int largest_passed = 0;
+  auto sample_tree = [&] {
+    const TreemapStats t = driver.treemap().stats();
+    memory["n"].push_back(n.count);
+    memory["bytes"].push_back(t.memory_bytes);
+    peak_memory = std::max(peak_memory, t.memory_bytes);
+    largest_passed = std::max(largest_passed, t.largest_passed);
+  };
+  while (stream->Next(&w)) {
+    s.pose = w.pose;
+    s.level = w.level;
+    s.first_pose = w.first_pose;
+    s.links.clear();
+    if (w.pose > 0) s.links.push_back({w.pose - 1, w.pose, w.odometry, w.odometry_information});
+    s.observations.clear();
+    for (const EkfObservation& ob : w.observations)
+      s.observations.push_back({ob.landmark, ob.measurement, ob.information});
+    n.Add(w.observations);
+    const double c0 = ThreadCpuSeconds();
+    driver.Step(s);
+    const double dt = ThreadCpuSeconds() - c0;
+    cpu.push_back(dt);
+    profile.Add(n.count, dt);
+    if (o.memory_every > 0 && w.pose % o.memory_every == 0) sample_tree();
+    if (w.pose % 20000 == 0 && w.pose > 0) Progress(world.Id() + " treemap: step " + std::to_string(w.pose));
+  }
+  sample_tree();
+  // Full estimate (every landmark, the tree up to date): median of 3.
+  std::vector<double> full;
+  int estimated = 0;
+  for (int r = 0; r < 3; ++r) {
+    const double c0 = ThreadCpuSeconds();
+    estimated = driver.EstimateAll();
+    full.push_back(ThreadCpuSeconds() - c0);
+  }
+  std::sort(full.begin(), full.end());
+  const Slam2DStats stats = driver.stats();
+  EngineResult r;
+  r.complete = true;
+  for (double t : cpu) r.seconds += t;
+  r.landmarks.resize(static_cast<size_t>(n.count), Vector2(NAN, NAN));
+  for (int j = 0; j < n.count; ++j)
+    if (driver.HasLandmark(j)) r.landmarks[static_cast<size_t>(j)] = driver.LandmarkEstimate(j);
+  r.json = StepTimes(cpu);
+  r.json["full_estimate_ms"] = 1e3 * full[1];
+  r.json["full_estimate_variables"] = estimated;
+  r.json["memory_bytes"] = stats.backend.memory_bytes;
+  r.json["peak_memory_bytes_sampled"] = peak_memory;
+  r.json["memory_bytes_per_landmark"] =
+      n.count ? static_cast<double>(stats.backend.memory_bytes) / n.count : 0.0;
+  r.json["k_largest_passed_at_end"] = stats.backend.largest_passed;
+  r.json["k_largest_passed_sampled_max"] = largest_passed;
+  r.json["largest_node_at_end"] = stats.backend.largest_node;
+  r.json["height_at_end"] = stats.backend.height;
+  r.json["leaves_at_end"] = stats.backend.leaves;
+  r.json["dropped_poses"] = stats.dropped_poses;
+  r.json["sparsified_poses"] = stats.sparsified_poses;
+  r.json["qr_count"] = stats.backend.qr_count;
+  r.json["worst_case_cost_at_end_ms"] = 1e3 * stats.backend.worst_case_cost;
+  r.json["profile"] = profile.ToJson();
+  r.json["memory_series"] = memory;
+  r.json["driver_options"] = {{"marginalize_poses", d.marginalize_poses},
+                              {"sparsify", d.sparsify},
+                              {"sparsification_distance", d.sparsification_distance},
+                              {"step_estimate", "level"},
+                              {"window", d.window},
+                              {"keep_measurements", d.keep_measurements},
+                              {"first_pose_variance", d.first_pose_covariance(0, 0)}};
+  return r;
+}
+
+EngineResult RunEkf(const WorldSpec& world, const EkfRunOptions& o) {
+  std::unique_ptr<StepStream> stream = OpenWorld(world);
+  WorldStep w;
+  if (!stream->Next(&w)) throw std::invalid_argument(world.Id() + ": no steps");
+  EkfOptions options;
+  EkfSlam2D ekf(options, w.first_pose);
+  LandmarkCounter n;
+  StepProfile profile;
+  std::vector<double> cpu;
+  std::vector<int> n_at;
+  double total = 0;
+  std::string stopped;
+  bool more = true;
+  for (; more; more = stream->Next(&w)) {
+    if (n.Add(w.observations) > o.max_landmarks) {
+      stopped = "state would exceed max_landmarks = " + std::to_string(o.max_landmarks);
+      break;
+    }
+    const double c0 = ThreadCpuSeconds();
+    if (w.pose > 0) ekf.Predict(w.odometry, w.odometry_information);
+    ekf.Observe(w.observations);
+    const double dt = ThreadCpuSeconds() - c0;
+    cpu.push_back(dt);
+    n_at.push_back(ekf.summary().landmarks);
+    profile.Add(ekf.summary().landmarks, dt);
+    total += dt;
+    if (total > o.max_seconds) {
+      stopped = "CPU time exceeded max_seconds = " + std::to_string(o.max_seconds);
+      more = stream->Next(&w);  // complete only when that was the last step
+      if (!more) stopped.clear();
+      break;
+    }
+    if (w.pose % 500 == 0 && w.pose > 0)
+      Progress(world.Id() + " ekf: step " + std::to_string(w.pose) + ", n " + std::to_string(n_at.back()));
+  }
+  EngineResult r;
+  r.complete = stopped.empty();
+  r.seconds = total;
+  r.json = StepTimes(cpu);
+  // The late steps run at (nearly) the final state size: their mean is the per-step cost at that n.
+  const size_t late = std::max<size_t>(1, cpu.size() / 10);
+  double late_sum = 0;
+  for (size_t k = cpu.size() - std::min(late, cpu.size()); k < cpu.size(); ++k) late_sum += cpu[k];
+  r.json["late_mean_step_ms"] =
+      cpu.empty() ? 0.0 : 1e3 * late_sum / static_cast<double>(std::min(late, cpu.size()));
+  r.json["late_steps"] = std::min(late, cpu.size());
+  r.json["late_n_min"] = cpu.empty() ? 0 : n_at[cpu.size() - std::min(late, cpu.size())];
+  r.json["complete"] = r.complete;
+  r.json["stopped"] = stopped.empty() ? json(nullptr) : json(stopped);
+  r.json["steps_run"] = cpu.size();
+  r.json["landmarks_reached"] = ekf.summary().landmarks;
+  r.json["summary"] = ToJson(ekf.summary());
+  r.json["options"] = ToJson(ekf.options());
+  r.json["budget"] = {{"max_landmarks", o.max_landmarks}, {"max_seconds", o.max_seconds}};
+  r.json["profile"] = profile.ToJson();
+  if (r.complete) {
+    r.landmarks.resize(static_cast<size_t>(n.count), Vector2(NAN, NAN));
+    for (int id : ekf.landmark_ids()) r.landmarks[static_cast<size_t>(id)] = ekf.Landmark(id);
+  }
+  return r;
+}
+
+EngineResult RunCeres(const WorldSpec& world, int max_iterations) {
+  WorldCounts counts;
+  Problem2D p = BuildProblem(world, &counts);
+  GroundTruthOptions g;
+  g.max_iterations = max_iterations;
+  const double c0 = ThreadCpuSeconds();
+  const GroundTruthSummary s = SolveGroundTruth(g, &p);
+  EngineResult r;
+  r.seconds = ThreadCpuSeconds() - c0;
+  r.complete = true;
+  r.json = {{"solve_seconds", s.seconds},
+            {"cpu_seconds", r.seconds},
+            {"cpu_ms", 1e3 * r.seconds},
+            {"iterations", s.best().iterations},
+            {"converged", s.best().converged},
+            {"initial_chi2", s.best().initial_chi2},
+            {"final_chi2", s.best().final_chi2},
+            {"termination", s.best().termination},
+            {"variables", 3 * (counts.poses - 1) + 2 * counts.landmarks},
+            {"options", ToJson(g)}};
+  for (const PointVertex& v : p.points) r.landmarks.push_back(v.estimate);
+  return r;
+}
+
+json MapDifference(const std::vector<Vector2>& a, const std::vector<Vector2>& b) {
+  double sum = 0, worst = 0;
+  int count = 0;
+  for (size_t j = 0; j < std::min(a.size(), b.size()); ++j) {
+    if (!a[j].allFinite() || !b[j].allFinite()) continue;
+    const double d = (a[j] - b[j]).norm();
+    sum += d * d, worst = std::max(worst, d), ++count;
+  }
+  return {{"rms_m", count ? std::sqrt(sum / count) : 0.0}, {"max_m", worst}, {"landmarks", count}};
+}
+
+}  // namespace loopbench::complexity

@@ -1,0 +1,116 @@
+#include "summary.h"
+
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace loopbench::complexity {
+namespace {
+
+using nlohmann::json;
+
+const json& Get(const json& j, const char* pointer) {
+  static const json null;
+  const json::json_pointer p(pointer);
+  return j.contains(p) ? j.at(p) : null;
+}
+
+std::string Number(const json& v, const char* format, double scale = 1.0) {
+  if (!v.is_number()) return "—";
+  char text[64];
+  std::snprintf(text, sizeof(text), format, scale * v.get<double>());
+  return text;
+}
+
+// The fitted exponent of the first fit whose series starts with `prefix` (and, when given, is against
+// `against`), as "b (R² r, k worlds)".
+std::string Exponent(const json& fits, const std::string& prefix, const std::string& against = "n") {
+  for (const json& f : fits) {
+    if (f["series"].get<std::string>().rfind(prefix, 0) != 0) continue;
+    if (!against.empty() && f["against"].get<std::string>() != against) continue;
+    char text[96];
+    if (!f["exponent"].is_number()) {
+      std::snprintf(text, sizeof(text), "— (%d points)", f["points"].get<int>());
+      return text;
+    }
+    std::snprintf(text, sizeof(text), "%.2f (R² %.3f, %d points)", f["exponent"].get<double>(),
+                  f["r2"].get<double>(), f["points"].get<int>());
+    return text;
+  }
+  return "—";
+}
+
+}  // namespace
+
+std::string SummaryMarkdown(const json& r) {
+  std::ostringstream md;
+  const json& prov = r["provenance"];
+  md << "# Complexity sweep\n\n"
+     << "Written by experiments/complexity (numbers from complexity.json in this directory). git "
+     << prov.value("git_sha", "?") << ", " << prov.value("build_type", "?") << ", "
+     << prov.value("cpu_model", "?") << " (" << prov.value("num_cpus", 0) << " CPUs), load average "
+     << Number(prov["load_average_1min"], "%.1f") << ", " << prov.value("date_utc", "?") << ".\n\n"
+     << "Per-step times are thread CPU time. Treemap: the 2DL driver with old poses marginalised by joins, "
+        "pose sparsification and the current level's estimate each step. EKF: full covariance, one joint "
+        "update per step. Ceres: Levenberg-Marquardt from dead reckoning, first pose fixed.\n\n";
+  md << "| world | n | p | treemap step median / p90 / slowest (ms) | full estimate (ms) | treemap memory "
+        "(MB; B/landmark) | k | EKF step at final n (ms) | EKF covariance (MB) | Ceres solve (s; "
+        "iterations) | RMS to Ceres: treemap / EKF (m) |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const json& w : r["worlds"]) {
+    md << "| " << w["world"].get<std::string>() << " | ";
+    if (w.contains("skipped")) {
+      md << "skipped: " << w["skipped"].get<std::string>() << " |||||||||\n";
+      continue;
+    }
+    const json& t = w["treemap"];
+    const json& e = w["ekf"];
+    const json& c = w["ceres"];
+    auto skipped = [](const json& j) { return j.contains("skipped") ? "skipped" : "—"; };
+    md << w["n"].get<int>() << " | " << Get(w, "/counts/p_steps").get<int>() << " | "
+       << Number(t["median_step_ms"], "%.3f") << " / " << Number(t["p90_step_ms"], "%.3f") << " / "
+       << Number(t["slowest_step_ms"], "%.2f") << " | " << Number(t["full_estimate_ms"], "%.3f") << " | "
+       << Number(t["memory_bytes"], "%.2f", 1e-6) << "; " << Number(t["memory_bytes_per_landmark"], "%.0f")
+       << " | " << Number(t["k_largest_passed_sampled_max"], "%.0f") << " | "
+       << (e.contains("late_mean_step_ms")
+               ? Number(e["late_mean_step_ms"], "%.3f") + (e.value("complete", false) ? "" : " (budget hit)")
+               : skipped(e))
+       << " | " << (e.contains("summary") ? Number(Get(e, "/summary/covariance_bytes"), "%.2f", 1e-6) : "—")
+       << " | "
+       << (c.contains("solve_seconds")
+               ? Number(c["cpu_seconds"], "%.3f") + "; " + Number(c["iterations"], "%.0f") +
+                     (c.value("converged", false) ? "" : " (not converged)")
+               : skipped(c))
+       << " | " << Number(Get(t, "/map_difference_to_ceres/rms_m"), "%.3f") << " / "
+       << Number(Get(e, "/map_difference_to_ceres/rms_m"), "%.4f") << " |\n";
+  }
+  md << "\n## Log-log fits (y = a x^b)\n\n| series | against | exponent b | R² | points "
+        "|\n|---|---|---|---|---|\n";
+  for (const json& f : r["fits"]) {
+    md << "| " << f["series"].get<std::string>() << " (" << f["unit"].get<std::string>() << ") | "
+       << f["against"].get<std::string>() << " | " << Number(f["exponent"], "%.2f") << " | "
+       << Number(f.value("r2", json()), "%.3f") << " | " << f["points"].get<int>() << " |\n";
+  }
+  const json& fits = r["fits"];
+  md << "\n## Beside the seed's table\n\n"
+     << "| method | seed's complexity (time; storage) | measured exponent of n here |\n|---|---|---|\n"
+     << "| ML (batch least squares) | (n+p)^3 per solve | Ceres solve: "
+     << Exponent(fits, "Ceres batch solve")
+     << "; against 3p+2n variables: " << Exponent(fits, "Ceres batch solve", "variables (3 p + 2 n)")
+     << " |\n"
+     << "| EKF | n^2 per step; n^2 storage | step at the final n: "
+     << Exponent(fits, "EKF step at the final n")
+     << "; within one run: " << Exponent(fits, "EKF step within the run", "n at the step (binned)")
+     << "; covariance: " << Exponent(fits, "EKF covariance memory") << " |\n"
+     << "| CEKF | (in the seed's table) | not implemented here |\n"
+     << "| Treemap | k^3 log n per step; kn storage (full estimate kn) | median step: "
+     << Exponent(fits, "treemap median step") << "; slowest step: " << Exponent(fits, "treemap slowest step")
+     << "; memory: " << Exponent(fits, "treemap memory")
+     << "; full estimate: " << Exponent(fits, "treemap full estimate") << " |\n\n"
+     << "A log n factor shows as a small positive exponent over a finite range (ln n from 10^2 to 10^3 "
+        "grows by 1.5x, i.e. exponent 0.18). The building worlds are prefixes of one run, so their loops "
+        "close only in the larger ones.\n";
+  return md.str();
+}
+
+}  // namespace loopbench::complexity
