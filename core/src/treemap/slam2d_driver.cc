@@ -231,9 +231,10 @@ std::vector<int> Slam2DDriver::WindowVariables() const {
   return vars;
 }
 
-std::vector<int> Slam2DDriver::LiveLevelVariables(int level) {
+const std::vector<int>& Slam2DDriver::LiveLevelVariables(int level) {
+  static const std::vector<int> kNone;
   const auto it = level_vars_.find(level);
-  if (it == level_vars_.end()) return {};
+  if (it == level_vars_.end()) return kNone;
   std::vector<int>& vars = it->second;
   std::erase_if(vars, [&](int v) { return treemap_.UseCount(v) == 0; });  // dropped poses
   return vars;
@@ -254,8 +255,17 @@ int Slam2DDriver::StepEstimate(int level) {
   }
   std::vector<int> vars = WindowVariables();
   if (options_.step_estimate == Slam2DOptions::StepEstimate::kLevel) {
-    const std::vector<int> level_vars = LiveLevelVariables(level);
-    vars.insert(vars.end(), level_vars.begin(), level_vars.end());
+    // The level's list is sorted (ids only grow) and pruned: merge the few window ids into it rather than
+    // sorting thousands of ids every step.
+    std::sort(vars.begin(), vars.end());
+    std::erase_if(vars, [&](int v) { return treemap_.UseCount(v) == 0; });
+    const std::vector<int>& level_vars = LiveLevelVariables(level);
+    std::vector<int> merged;
+    merged.reserve(level_vars.size() + vars.size());
+    std::set_union(level_vars.begin(), level_vars.end(), vars.begin(), vars.end(), std::back_inserter(merged));
+    const std::vector<double> values = treemap_.Estimate(merged);
+    for (size_t i = 0; i < merged.size(); ++i) estimate_[static_cast<size_t>(merged[i])] = values[i];
+    return static_cast<int>(merged.size());
   }
   return EstimateVariables(std::move(vars));
 }

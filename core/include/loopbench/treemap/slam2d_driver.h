@@ -190,7 +190,7 @@ class Slam2DDriver {
   TreemapLeaf Linearize(const RawLeaf& raw) const;
   std::vector<int> WindowVariables() const;
   int StepEstimate(int level);
-  std::vector<int> LiveLevelVariables(int level);
+  const std::vector<int>& LiveLevelVariables(int level);  // sorted, dropped ones pruned
   int EstimateVariables(std::vector<int> variables);
   std::vector<int> LandmarksOf(int leaf_id) const;
   void OnSparsificationCandidates(const std::vector<int>& candidates);

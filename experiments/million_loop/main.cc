@@ -1,0 +1,70 @@
+// million_loop: treemap on the million-landmark loop (4 towers x 100 stories by default). See
+// million_loop.h.
+
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "million_loop.h"
+
+int main(int argc, char** argv) {
+  namespace ex = loopbench::million_loop;
+  ex::Options o;
+  for (int i = 0; i < argc; ++i) o.command_line.append(i ? " " : "").append(argv[i]);
+  CLI::App app{
+      "Treemap on the generated million-landmark loop (Frese & Schroeder, IROS 2006, run F): the world is\n"
+      "streamed step by step into the 2-D landmark driver (per-story estimate every step, poses\n"
+      "marginalised, sparsification). Writes million_loop.json, summary.md and the start story's\n"
+      "before/after maps under --out; prints the summary. --quick: 1 tower x 3 stories, checked against\n"
+      "Ceres (exit status 4 when the check fails)."};
+  bool quick = false;
+  app.add_flag("--quick", quick, "1 tower x 3 stories with the Ceres check (what CI runs)");
+  app.add_option("--seed", o.world.seed, "World seed")->capture_default_str();
+  app.add_option("--towers", o.world.towers, "Towers")->capture_default_str();
+  app.add_option("--stories", o.world.stories, "Stories per tower (ground floor included)")
+      ->capture_default_str();
+  app.add_option("--out", o.out_dir, "Output directory")->capture_default_str();
+  app.add_option("--window", o.window, "Relinearised leaves")->capture_default_str();
+  bool no_sparsify = false;
+  app.add_flag("--no-sparsify", no_sparsify, "Marginalise poses only, no sparsification");
+  app.add_option("--budget-factor", o.budget_factor, "Optimiser effort per step (TreemapOptions)")
+      ->capture_default_str();
+  app.add_option("--checkpoint-seconds", o.checkpoint_seconds,
+                 "Write million_loop.partial.json this often (0: never)")
+      ->capture_default_str();
+  app.add_option("--block", o.block, "Steps per row of the JSON series")->capture_default_str();
+  app.add_option("--full-estimate-every", o.full_estimate_every,
+                 "Time a full estimate at every k-th waypoint (0: only at the end)")
+      ->capture_default_str();
+  app.add_option("--memory-walk-every", o.memory_walk_every, "Steps between walks over the tree")
+      ->capture_default_str();
+  app.add_flag("--ceres-check", o.ceres_check, "Keep the world and compare with Ceres (small worlds only)");
+  app.add_option("--linear-tolerance", o.linear_tolerance,
+                 "Ceres check: max landmark difference (m) to Ceres on the same linearisation")
+      ->capture_default_str();
+  app.add_option("--optimum-fraction", o.optimum_fraction,
+                 "Ceres check: RMS distance to the optimum allowed, as a fraction of dead reckoning's")
+      ->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (quick) {
+    if (app.count("--towers") == 0) o.world.towers = 1;
+    if (app.count("--stories") == 0) o.world.stories = 3;
+    o.ceres_check = true;
+  }
+  o.sparsify = !no_sparsify;
+  if (std::string why; !o.IsValid(&why)) {
+    std::cerr << "million_loop: " << why << "\n";
+    return 2;
+  }
+  try {
+    const ex::Result r = ex::Run(o);
+    std::cout << r.summary;
+    return r.check_passed ? 0 : 4;
+  } catch (const std::exception& e) {
+    std::cerr << "million_loop: error: " << e.what() << "\n";
+    return 1;
+  }
+}

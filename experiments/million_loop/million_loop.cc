@@ -1,0 +1,338 @@
+#include "million_loop.h"
+
+#include <sys/resource.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+
+#include "check.h"
+#include "loopbench/report/provenance.h"
+#include "loopbench/treemap/slam2d_driver.h"
+#include "loopbench/treemap/solve.h"
+#include "snapshot.h"
+
+namespace loopbench::million_loop {
+namespace {
+
+using nlohmann::json;
+
+double CpuNow() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+double WallNow() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+double PeakRssMb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
+}
+
+Slam2DOptions DriverOptions(const Options& o) {
+  Slam2DOptions d;
+  d.window = o.window;
+  d.marginalize_poses = true;
+  d.sparsify = o.sparsify;
+  d.sparsification_distance = o.sparsification_distance;
+  d.first_pose_covariance = o.first_pose_variance * Matrix3::Identity();
+  d.backend.budget_factor = o.budget_factor;
+  d.step_estimate = Slam2DOptions::StepEstimate::kLevel;
+  d.keep_measurements = false;
+  d.record_tree_stats = false;  // O(n) per step; walked every memory_walk_every steps instead
+  d.keep_trace = false;         // 3.7 M records; aggregated per block here
+  return d;
+}
+
+// One row per `block` steps (the original's .dat): maxima over the block.
+struct Block {
+  int steps = 0;
+  double max_cpu = 0, max_wall = 0, max_bookkeeping = 0, max_update = 0, max_estimate = 0;
+  double sum_cpu = 0;
+  int max_step = -1;
+};
+
+// Re-observations of landmarks not seen for loop_gap steps, grouped into events 1000 steps apart.
+struct LoopEvent {
+  int first_step = 0, last_step = 0, level = 0, max_gap = 0;
+  double first_step_cpu = 0, max_cpu = 0;  // max over [first_step, last_step + 500]
+  int max_cpu_step = 0;
+};
+
+}  // namespace
+
+bool Options::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& why) {
+    if (error) *error = why;
+    return false;
+  };
+  if (!world.IsValid(error)) return false;
+  if (window < 0) return fail("window must be >= 0");
+  if (!(sparsification_distance >= 0)) return fail("sparsification distance must be >= 0");
+  if (!(first_pose_variance > 0)) return fail("first-pose variance must be > 0");
+  if (!(budget_factor >= 0)) return fail("budget factor must be >= 0");
+  if (checkpoint_seconds < 0) return fail("checkpoint seconds must be >= 0");
+  if (block < 1) return fail("block must be >= 1");
+  if (full_estimate_every < 0) return fail("full-estimate-every must be >= 0");
+  if (memory_walk_every < 1) return fail("memory-walk-every must be >= 1");
+  if (loop_gap < 1) return fail("loop gap must be >= 1");
+  if (!(linear_tolerance > 0) || !(optimum_fraction > 0)) return fail("tolerances must be > 0");
+  if (out_dir.empty()) return fail("an output directory is needed");
+  return true;
+}
+
+json ToJson(const Options& o) {
+  return {{"world", o.world.ToJson()},
+          {"window", o.window},
+          {"sparsify", o.sparsify},
+          {"sparsification_distance", o.sparsification_distance},
+          {"first_pose_variance", o.first_pose_variance},
+          {"budget_factor", o.budget_factor},
+          {"checkpoint_seconds", o.checkpoint_seconds},
+          {"block", o.block},
+          {"full_estimate_every", o.full_estimate_every},
+          {"memory_walk_every", o.memory_walk_every},
+          {"loop_gap", o.loop_gap},
+          {"ceres_check", o.ceres_check},
+          {"linear_tolerance", o.linear_tolerance},
+          {"optimum_fraction", o.optimum_fraction},
+          {"out_dir", o.out_dir}};
+}
+
+Result Run(const Options& o) {
+  if (std::string why; !o.IsValid(&why)) throw std::invalid_argument("million_loop: " + why);
+  std::filesystem::create_directories(o.out_dir);
+  RunInputs inputs;
+  inputs.seed = o.world.seed;
+  inputs.command_line = o.command_line;
+  json out = {{"provenance", CollectProvenance(inputs)}, {"options", ToJson(o)}};
+
+  MillionWorld world(o.world);
+  Slam2DDriver driver(DriverOptions(o));
+  std::optional<WorldRecorder> recorder;
+  if (o.ceres_check) recorder.emplace();
+  StartStory start(world);  // the start story's map, for the before/after snapshots
+
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  json rows = json::array(), full_estimates = json::array(), walks = json::array(),
+       events_json = json::array();
+  std::vector<int> last_seen;  // landmark -> last step it was observed
+  std::vector<LoopEvent> events;
+  Block block;
+  double total_cpu = 0, total_wall = 0, slowest_cpu = 0;
+  int slowest_step = -1, slowest_level = 0, waypoints = 0;
+  MillionStep ms;
+  Slam2DStep step;
+  const double t_start = WallNow();
+  double last_checkpoint = t_start;
+  auto checkpoint = [&](int at) {
+    json partial = out;
+    partial["partial"] = true;
+    partial["world"] = world.stats().ToJson();
+    partial["totals"] = {{"steps", at + 1},
+                         {"cpu_seconds", total_cpu},
+                         {"run_wall_seconds", WallNow() - t_start},
+                         {"slowest_step_cpu_ms", 1e3 * slowest_cpu},
+                         {"slowest_step", slowest_step},
+                         {"peak_rss_mb", PeakRssMb()}};
+    partial["blocks"] = rows;
+    partial["full_estimates"] = full_estimates;
+    partial["memory_walks"] = walks;
+    const std::string path = o.out_dir + "/million_loop.partial.json";
+    std::ofstream(path + ".tmp") << partial.dump() << "\n";
+    std::filesystem::rename(path + ".tmp", path);
+  };
+
+  auto walk = [&](int at) {
+    const TreemapStats s = driver.treemap().stats();
+    walks.push_back({{"step", at},
+                     {"landmarks", world.stats().landmarks},
+                     {"engine_memory_mb", static_cast<double>(s.memory_bytes) / 1e6},
+                     {"peak_rss_mb", PeakRssMb()},
+                     {"height", s.height},
+                     {"largest_node", s.largest_node},
+                     {"leaves", s.leaves},
+                     {"nodes", s.nodes}});
+  };
+
+  while (world.Next(&ms)) {
+    const int t = ms.pose;
+    // The step as the driver takes it.
+    step.pose = ms.pose;
+    step.level = ms.level;
+    step.first_pose = ms.true_pose;  // only read on the first step: the prior's mean (the gauge)
+    step.links.clear();
+    if (t > 0) step.links.push_back({t - 1, t, ms.odometry, ms.odometry_information});
+    step.observations.clear();
+    int gap = 0;
+    for (const MillionObservation& obs : ms.observations) {
+      step.observations.push_back({obs.landmark, obs.measurement, obs.information});
+      if (obs.landmark >= static_cast<int>(last_seen.size())) last_seen.resize(obs.landmark + 1, -1);
+      int& seen = last_seen[static_cast<size_t>(obs.landmark)];
+      if (seen >= 0) gap = std::max(gap, t - seen);
+      seen = t;
+    }
+    if (recorder) recorder->Add(ms);
+    start.Observe(ms);
+
+    const bool closes = gap > o.loop_gap;
+    if (closes && (events.empty() || t - events.back().last_step > 1000)) {
+      events.push_back({t, t, ms.level, gap, 0, 0, t});
+      if (ms.level == start.level()) start.TakeBefore(driver, t);
+    } else if (closes) {
+      events.back().last_step = t;
+      events.back().max_gap = std::max(events.back().max_gap, gap);
+    }
+
+    const double c0 = CpuNow(), w0 = WallNow();
+    const Slam2DStepRecord& r = driver.Step(step);
+    const double cpu = CpuNow() - c0, wall = WallNow() - w0;
+    total_cpu += cpu;
+    total_wall += wall;
+    if (cpu > slowest_cpu) slowest_cpu = cpu, slowest_step = t, slowest_level = ms.level;
+    if (!events.empty() && t == events.back().first_step) events.back().first_step_cpu = cpu;
+    if (!events.empty() && t <= events.back().last_step + 500 && cpu > events.back().max_cpu) {
+      events.back().max_cpu = cpu;
+      events.back().max_cpu_step = t;
+    }
+    ++block.steps;
+    block.sum_cpu += cpu;
+    if (cpu > block.max_cpu) block.max_cpu = cpu, block.max_step = t;
+    block.max_wall = std::max(block.max_wall, wall);
+    block.max_bookkeeping = std::max(block.max_bookkeeping, r.bookkeeping_seconds + r.relinearize_seconds);
+    block.max_update = std::max(block.max_update, r.update_seconds);
+    block.max_estimate = std::max(block.max_estimate, r.estimate_seconds);
+
+    if (ms.waypoint) {
+      ++waypoints;
+      if (o.full_estimate_every > 0 && waypoints % o.full_estimate_every == 0) {
+        const double f0 = CpuNow();
+        const int estimated = driver.EstimateAll();
+        full_estimates.push_back({{"step", t},
+                                  {"landmarks", world.stats().landmarks},
+                                  {"estimated_variables", estimated},
+                                  {"cpu_ms", 1e3 * (CpuNow() - f0)}});
+      }
+    }
+    if ((t + 1) % o.memory_walk_every == 0) walk(t);
+    if (block.steps == o.block) {
+      const MillionStats& ws = world.stats();
+      rows.push_back({{"step", t},
+                      {"n", ws.landmarks},
+                      {"m", ws.observations},
+                      {"p", ws.poses},
+                      {"leaves", driver.treemap().leaf_count()},
+                      {"max_step_cpu_ms", 1e3 * block.max_cpu},
+                      {"max_step_at", block.max_step},
+                      {"mean_step_cpu_ms", 1e3 * block.sum_cpu / block.steps},
+                      {"max_step_wall_ms", 1e3 * block.max_wall},
+                      {"max_bookkeeping_ms", 1e3 * block.max_bookkeeping},
+                      {"max_update_ms", 1e3 * block.max_update},
+                      {"max_estimate_ms", 1e3 * block.max_estimate},
+                      {"worst_case_cost_ms", 1e3 * driver.treemap().WorstCaseCost()},
+                      {"peak_rss_mb", PeakRssMb()}});
+      block = Block{};
+      if (o.checkpoint_seconds > 0 && WallNow() - last_checkpoint > o.checkpoint_seconds) {
+        checkpoint(t);
+        last_checkpoint = WallNow();
+      }
+      if (tty && rows.size() % 50 == 0) {
+        std::cerr << "\rmillion_loop: step " << t << ", n " << ws.landmarks << ", "
+                  << static_cast<int>(WallNow() - t_start) << " s    " << std::flush;
+      }
+    }
+  }
+  if (tty) std::cerr << "\n";
+  const int last = world.stats().poses - 1;
+
+  // The end: a full estimate (timed), the after-snapshot, a last walk over the tree.
+  const double f0 = CpuNow();
+  driver.EstimateAll();
+  const double final_full_ms = 1e3 * (CpuNow() - f0);
+  start.TakeAfter(driver, last);
+  walk(last);
+  const Slam2DStats ds = driver.stats();
+
+  for (const LoopEvent& e : events) {
+    events_json.push_back({{"first_step", e.first_step},
+                           {"last_step", e.last_step},
+                           {"level", e.level},
+                           {"max_gap_steps", e.max_gap},
+                           {"first_step_cpu_ms", 1e3 * e.first_step_cpu},
+                           {"max_step_cpu_ms", 1e3 * e.max_cpu},
+                           {"max_step_at", e.max_cpu_step}});
+  }
+  double max_full = final_full_ms;
+  for (const json& f : full_estimates) max_full = std::max(max_full, f["cpu_ms"].get<double>());
+  double peak_engine_mb = 0;
+  for (const json& w : walks) peak_engine_mb = std::max(peak_engine_mb, w["engine_memory_mb"].get<double>());
+
+  out["world"] = world.stats().ToJson();
+  out["world"]["original"] = FreseMillionReferenceStats();
+  out["totals"] = {{"steps", last + 1},
+                   {"cpu_seconds", total_cpu},
+                   {"wall_seconds", total_wall},
+                   {"run_wall_seconds", WallNow() - t_start},
+                   {"mean_step_cpu_ms", 1e3 * total_cpu / std::max(1, last + 1)},
+                   {"slowest_step_cpu_ms", 1e3 * slowest_cpu},
+                   {"slowest_step", slowest_step},
+                   {"slowest_step_level", slowest_level},
+                   {"final_full_estimate_cpu_ms", final_full_ms},
+                   {"max_full_estimate_cpu_ms", max_full},
+                   {"peak_engine_memory_mb", peak_engine_mb},
+                   {"peak_rss_mb", PeakRssMb()},
+                   {"poses_dropped", ds.dropped_poses},
+                   {"poses_sparsified", ds.sparsified_poses},
+                   {"backend", ToJson(ds.backend)}};
+  out["final_loop"] = events_json.empty() ? json(nullptr) : events_json.back();
+  out["loop_events"] = events_json;
+  out["blocks"] = rows;
+  out["full_estimates"] = full_estimates;
+  out["memory_walks"] = walks;
+  start.Write(o.out_dir, &out);
+
+  Result result;
+  if (recorder) {
+    const CheckResult check = CheckAgainstCeres(driver, std::move(*recorder).Build(), world, o);
+    out["ceres_check"] = check.json;
+    result.check_passed = check.passed;
+  }
+  std::ofstream(o.out_dir + "/million_loop.json") << out.dump(1) << "\n";
+  std::filesystem::remove(o.out_dir + "/million_loop.partial.json");
+
+  std::ostringstream s;
+  s << "# Treemap on the million-landmark loop (" << o.world.towers << " towers x " << o.world.stories
+    << " stories)\n\n"
+    << "n / m / p: " << world.stats().landmarks << " / " << world.stats().observations << " / "
+    << world.stats().poses << " (original 1,032,271 / 14,463,587 / 3,708,301)\n"
+    << "slowest step: " << 1e3 * slowest_cpu << " ms CPU at step " << slowest_step << " (original 21.0 ms)\n"
+    << "mean step: " << 1e3 * total_cpu / std::max(1, last + 1) << " ms CPU\n"
+    << "full estimate: " << final_full_ms << " ms at the end, max " << max_full
+    << " ms (original 421-442 ms)\n"
+    << "engine memory: " << peak_engine_mb << " MB, peak RSS " << PeakRssMb()
+    << " MB (original 1,050.6 MB)\n";
+  if (!events.empty()) {
+    s << "final loop: closes at step " << events.back().first_step << " (level " << events.back().level
+      << "), that step " << 1e3 * events.back().first_step_cpu << " ms, slowest around it "
+      << 1e3 * events.back().max_cpu << " ms at step " << events.back().max_cpu_step << "\n";
+  }
+  if (out.contains("ceres_check")) s << CheckSummary(out["ceres_check"]);
+  result.summary = s.str();
+  std::ofstream(o.out_dir + "/summary.md") << result.summary;
+  return result;
+}
+
+}  // namespace loopbench::million_loop

@@ -1,0 +1,96 @@
+#include "snapshot.h"
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "loopbench/plots/floor_plan.h"
+#include "loopbench/plots/osmesa_renderer.h"
+#include "loopbench/plots/png.h"
+#include "loopbench/plots/scene.h"
+#include "loopbench/treemap/slam2d_driver.h"
+
+namespace loopbench::million_loop {
+
+using nlohmann::json;
+
+void StartStory::Observe(const MillionStep& step) {
+  if (level_ < 0) level_ = step.level, tower_ = step.tower, story_ = step.story;
+  if (step.level != level_) return;
+  if (steps_on_level_++ % 4 == 0) true_path_.push_back(step.true_pose.translation());
+  for (const MillionObservation& obs : step.observations) {
+    if (obs.landmark >= static_cast<int>(known_.size())) known_.resize(obs.landmark + 1, 0);
+    char& k = known_[static_cast<size_t>(obs.landmark)];
+    if (k || world_.LandmarkLevel(obs.landmark) != level_) continue;
+    k = 1;
+    landmarks_.push_back(obs.landmark);
+  }
+}
+
+StartStory::Snapshot StartStory::Take(const Slam2DDriver& driver, int step) const {
+  Snapshot s;
+  s.step = step;
+  for (int id : landmarks_) {
+    if (!driver.HasLandmark(id)) continue;  // first seen by the step not yet taken
+    s.ids.push_back(id);
+    s.estimates.push_back(driver.LandmarkEstimate(id));
+  }
+  return s;
+}
+
+void StartStory::TakeBefore(const Slam2DDriver& driver, int step) { before_ = Take(driver, step); }
+void StartStory::TakeAfter(const Slam2DDriver& driver, int step) { after_ = Take(driver, step); }
+
+void StartStory::Write(const std::string& dir, json* out) const {
+  const FloorPlan plan = ParseFloorPlan(world_.FloorPlanJson(tower_, story_).dump(), "million floor plan");
+  json snapshots = json::object();
+  OsmesaRenderer renderer;
+  for (const auto& [name, snap] : {std::pair{"before", &before_}, std::pair{"after", &after_}}) {
+    if (snap->step < 0) {
+      snapshots[name] = nullptr;
+      continue;
+    }
+    double sum = 0, worst = 0;
+    json landmarks = json::array();
+    MapScene scene;
+    scene.walls = plan.walls;
+    scene.doors = plan.doors;
+    scene.truth_trajectory = true_path_;
+    for (size_t i = 0; i < snap->ids.size(); ++i) {
+      const Vector2 truth = world_.TrueLandmark(snap->ids[i]);
+      const double e = (snap->estimates[i] - truth).norm();
+      sum += e * e;
+      worst = std::max(worst, e);
+      landmarks.push_back(
+          {snap->ids[i], snap->estimates[i].x(), snap->estimates[i].y(), truth.x(), truth.y()});
+      scene.landmarks.push_back(snap->estimates[i]);
+      scene.landmarks_truth.push_back(truth);
+    }
+    const double rms = snap->ids.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(snap->ids.size()));
+    json summary = {{"step", snap->step},
+                    {"level", level_},
+                    {"landmarks", snap->ids.size()},
+                    {"rms_error_vs_truth_m", rms},
+                    {"max_error_vs_truth_m", worst}};
+    const std::string png = dir + "/start_" + name + ".png";
+    try {
+      DrawMapOptions draw;
+      MapLegend legend;
+      const Image image = DrawMap(scene, renderer, draw, &legend);
+      std::map<std::string, std::string> text = legend.TextChunks();
+      text["Caption"] = std::string("million_loop: start story ") + name + " the final loop, step " +
+                        std::to_string(snap->step);
+      WritePng(image, png, text);
+      summary["png"] = png;
+    } catch (const std::exception& e) {
+      summary["png_error"] = e.what();
+    }
+    snapshots[name] = summary;
+    json full = summary;
+    full["landmarks_id_x_y_truex_truey"] = landmarks;
+    std::ofstream(dir + "/start_" + name + ".json") << full.dump() << "\n";
+  }
+  (*out)["snapshots"] = snapshots;
+}
+
+}  // namespace loopbench::million_loop
