@@ -72,3 +72,14 @@ add_dependencies(treemap_frames_test loopbench treemap_building)
 # The chart scripts (plots/charts), with Debian's python3 and python3-matplotlib; skipped without matplotlib.
 add_test(NAME Charts.Python COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/charts_test.py)
 set_tests_properties(Charts.Python PROPERTIES SKIP_RETURN_CODE 77)
+
+# The million-landmark loop's quick mode (issue 5): treemap on 1 tower x 3 stories against Ceres on the same
+# linearisation and the nonlinear optimum; million_loop exits 4 when the check fails. About a minute in
+# Release; not under the sanitizers (it parses nothing, and takes several minutes there).
+if(NOT LOOPBENCH_SANITIZE)
+  add_test(NAME MillionLoop.QuickMatchesCeres
+           COMMAND million_loop --quick --out ${CMAKE_CURRENT_BINARY_DIR}/million_loop_quick)
+  set_tests_properties(MillionLoop.QuickMatchesCeres PROPERTIES TIMEOUT 1200)
+endif()
+add_test(NAME MillionLoop.RejectsBadOptions COMMAND million_loop --towers 0 --out ${CMAKE_CURRENT_BINARY_DIR}/x)
+set_tests_properties(MillionLoop.RejectsBadOptions PROPERTIES PASS_REGULAR_EXPRESSION "million_loop: towers must be")
