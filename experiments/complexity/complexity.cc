@@ -41,13 +41,16 @@ json CountWorld(const WorldSpec& spec) {
           {"generation_seconds", seconds}};
 }
 
-// (x, y) of a series over the worlds: x at `x_pointer`, y at `y_pointer`, where both exist and are
-// positive numbers.
-void Collect(const json& worlds, const char* x_pointer, const char* y_pointer, std::vector<double>* x,
-             std::vector<double>* y) {
+// (x, y) of a series over the worlds of one kind ("all": every kind): x at `x_pointer`, y at `y_pointer`,
+// where both are numbers (and the flag at `require`, when given, is true).
+void Collect(const json& worlds, const std::string& kind, const char* x_pointer, const char* y_pointer,
+             const char* require, std::vector<double>* x, std::vector<double>* y) {
   const json::json_pointer px(x_pointer), py(y_pointer);
   for (const json& w : worlds) {
+    if (kind != "all" && w["kind"] != kind) continue;
     if (!w.contains(px) || !w.contains(py) || !w.at(px).is_number() || !w.at(py).is_number()) continue;
+    if (require && !(w.contains(json::json_pointer(require)) && w.at(json::json_pointer(require)) == true))
+      continue;
     x->push_back(w.at(px).get<double>());
     y->push_back(w.at(py).get<double>());
   }
@@ -194,7 +197,8 @@ std::string Run(const Options& o) {
       ceres_prev_seconds = ceres.json["cpu_seconds"];
       ceres_prev_n = n;
     }
-    if (ceres.complete) {
+    // Against Ceres' optimum only when Ceres converged (else it is not the optimum).
+    if (ceres.complete && ceres.json.value("converged", false)) {
       if (treemap.complete)
         w["treemap"]["map_difference_to_ceres"] = MapDifference(treemap.landmarks, ceres.landmarks);
       if (ekf.complete) w["ekf"]["map_difference_to_ceres"] = MapDifference(ekf.landmarks, ceres.landmarks);
@@ -209,11 +213,21 @@ std::string Run(const Options& o) {
     f["key"] = key;
     fits.push_back(std::move(f));
   };
+  // Over every world, and over each kind's alone (the building prefixes and the million tours are different
+  // worlds: observations per step, steps per landmark) when it has at least two points.
   auto fit = [&](const std::string& key, const std::string& what, const std::string& unit, const char* x,
-                 const char* y, const std::string& against = "n") {
-    std::vector<double> xs, ys;
-    Collect(worlds, x, y, &xs, &ys);
-    add(key, FitJson(what, unit, xs, ys, against));
+                 const char* y, const std::string& against = "n", const char* require = nullptr) {
+    size_t fits_all_size = 0;
+    for (const char* kind : {"all", "building", "million"}) {
+      std::vector<double> xs, ys;
+      Collect(worlds, kind, x, y, require, &xs, &ys);
+      // A kind's own fit only when it has two points and is not every world.
+      if (std::string(kind) != "all" && (xs.size() < 2 || xs.size() == fits_all_size)) continue;
+      if (std::string(kind) == "all") fits_all_size = xs.size();
+      json f = FitJson(what, unit, xs, ys, against);
+      f["worlds"] = kind;
+      add(std::string(kind) == "all" ? key : key + "_" + kind, f);
+    }
   };
   fit("treemap_median_step_ms", "treemap median step", "ms", "/n", "/treemap/median_step_ms");
   fit("treemap_p90_step_ms", "treemap p90 step", "ms", "/n", "/treemap/p90_step_ms");
@@ -224,10 +238,11 @@ std::string Run(const Options& o) {
       "/ekf/late_mean_step_ms");
   fit("ekf_covariance_bytes", "EKF covariance memory", "bytes", "/ekf/landmarks_reached",
       "/ekf/summary/covariance_bytes");
-  fit("ceres_solve_ms", "Ceres batch solve", "ms", "/n", "/ceres/cpu_ms");
+  // Ceres: converged solves only (a solve stopped by the iteration cap times the cap, not the problem).
+  fit("ceres_solve_ms", "Ceres batch solve", "ms", "/n", "/ceres/cpu_ms", "n", "/ceres/converged");
   // Ceres against the number of variables (n + p in the seed's notation).
   fit("ceres_solve_ms_by_variables", "Ceres batch solve", "ms", "/ceres/variables", "/ceres/cpu_ms",
-      "variables (3 p + 2 n)");
+      "variables (3 p + 2 n)", "/ceres/converged");
   // Within one run: the EKF's step time against the state size as it grows (largest complete run, bins with
   // n >= 30 so that the constant per-step overhead does not dominate).
   for (auto it = worlds.rbegin(); it != worlds.rend(); ++it) {
@@ -239,8 +254,10 @@ std::string Run(const Options& o) {
       xs.push_back(p["n"][i]);
       ys.push_back(p["mean_step_ms"][i]);
     }
-    add("ekf_step_ms_within_run", FitJson("EKF step within the run on " + (*it)["world"].get<std::string>(),
-                                          "ms", xs, ys, "n at the step (binned)"));
+    json f = FitJson("EKF step within the run on " + (*it)["world"].get<std::string>(), "ms", xs, ys,
+                     "n at the step (binned)");
+    f["worlds"] = (*it)["world"];
+    add("ekf_step_ms_within_run", f);
     break;
   }
 

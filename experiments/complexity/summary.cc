@@ -24,9 +24,11 @@ std::string Number(const json& v, const char* format, double scale = 1.0) {
 
 // The fitted exponent of the first fit whose series starts with `prefix` (and, when given, is against
 // `against`), as "b (R² r, k worlds)".
-std::string Exponent(const json& fits, const std::string& prefix, const std::string& against = "n") {
+std::string Exponent(const json& fits, const std::string& prefix, const std::string& against = "n",
+                     const std::string& worlds = "") {
   for (const json& f : fits) {
     if (f["series"].get<std::string>().rfind(prefix, 0) != 0) continue;
+    if (!worlds.empty() && f.value("worlds", "") != worlds) continue;
     if (!against.empty() && f["against"].get<std::string>() != against) continue;
     char text[96];
     if (!f["exponent"].is_number()) {
@@ -84,32 +86,40 @@ std::string SummaryMarkdown(const json& r) {
        << " | " << Number(Get(t, "/map_difference_to_ceres/rms_m"), "%.3f") << " / "
        << Number(Get(e, "/map_difference_to_ceres/rms_m"), "%.4f") << " |\n";
   }
-  md << "\n## Log-log fits (y = a x^b)\n\n| series | against | exponent b | R² | points "
-        "|\n|---|---|---|---|---|\n";
+  md << "\n## Log-log fits (y = a x^b)\n\nCeres: converged solves only.\n\n"
+     << "| series | worlds | against | exponent b | R² | points |\n|---|---|---|---|---|---|\n";
   for (const json& f : r["fits"]) {
     md << "| " << f["series"].get<std::string>() << " (" << f["unit"].get<std::string>() << ") | "
-       << f["against"].get<std::string>() << " | " << Number(f["exponent"], "%.2f") << " | "
-       << Number(f.value("r2", json()), "%.3f") << " | " << f["points"].get<int>() << " |\n";
+       << f.value("worlds", "") << " | " << f["against"].get<std::string>() << " | "
+       << Number(f["exponent"], "%.2f") << " | " << Number(f.value("r2", json()), "%.3f") << " | "
+       << f["points"].get<int>() << " |\n";
   }
   const json& fits = r["fits"];
+  auto both = [&](const std::string& prefix) {
+    std::string text = Exponent(fits, prefix, "n", "all");
+    const std::string million = Exponent(fits, prefix, "n", "million");
+    if (million != "—") text += "; million tours alone " + million;
+    return text;
+  };
   md << "\n## Beside the seed's table\n\n"
-     << "| method | seed's complexity (time; storage) | measured exponent of n here |\n|---|---|---|\n"
-     << "| ML (batch least squares) | (n+p)^3 per solve | Ceres solve: "
-     << Exponent(fits, "Ceres batch solve")
-     << "; against 3p+2n variables: " << Exponent(fits, "Ceres batch solve", "variables (3 p + 2 n)")
+     << "Exponent b of y = a n^b over every world (and over the million tours alone where there are two "
+        "or more).\n\n"
+     << "| method | seed's complexity (time; storage) | measured here |\n|---|---|---|\n"
+     << "| ML (batch least squares) | (n+p)^3 per solve | Ceres solve (converged): "
+     << both("Ceres batch solve")
+     << "; against 3p+2n variables: " << Exponent(fits, "Ceres batch solve", "variables (3 p + 2 n)", "all")
      << " |\n"
-     << "| EKF | n^2 per step; n^2 storage | step at the final n: "
-     << Exponent(fits, "EKF step at the final n")
+     << "| EKF | n^2 per step; n^2 storage | step at the final n: " << both("EKF step at the final n")
      << "; within one run: " << Exponent(fits, "EKF step within the run", "n at the step (binned)")
-     << "; covariance: " << Exponent(fits, "EKF covariance memory") << " |\n"
+     << "; covariance: " << both("EKF covariance memory") << " |\n"
      << "| CEKF | (in the seed's table) | not implemented here |\n"
      << "| Treemap | k^3 log n per step; kn storage (full estimate kn) | median step: "
-     << Exponent(fits, "treemap median step") << "; slowest step: " << Exponent(fits, "treemap slowest step")
-     << "; memory: " << Exponent(fits, "treemap memory")
-     << "; full estimate: " << Exponent(fits, "treemap full estimate") << " |\n\n"
+     << both("treemap median step") << "; slowest step: " << both("treemap slowest step")
+     << "; memory: " << both("treemap memory") << "; full estimate: " << both("treemap full estimate")
+     << " |\n\n"
      << "A log n factor shows as a small positive exponent over a finite range (ln n from 10^2 to 10^3 "
         "grows by 1.5x, i.e. exponent 0.18). The building worlds are prefixes of one run, so their loops "
-        "close only in the larger ones.\n";
+        "close only in the larger ones; the million tours are whole (T towers of S stories).\n";
   return md.str();
 }
 
