@@ -237,43 +237,53 @@ void Treemap::RefreshLists() {
 // eliminated here, in order of first appearance; the rest is passed up in id order.
 void Treemap::ComputeLists(int node) {
   Node& n = nodes_[node];
-  std::vector<std::pair<int, int>> merged;
-  std::vector<int> appearance;
+  n.eliminated.clear();
+  n.passed.clear();
+  int stacked = 0;
   if (n.IsLeaf()) {
-    appearance = n.leaf.variables;
-    for (int v : appearance) merged.emplace_back(v, 1);
-    std::sort(merged.begin(), merged.end());
+    for (int v : n.leaf.variables) {
+      if (total_[v] == 1) {
+        n.eliminated.push_back(v);
+        elim_node_[v] = node;
+      } else {
+        n.passed.emplace_back(v, 1);
+      }
+    }
+    std::sort(n.passed.begin(), n.passed.end());
+    stacked = static_cast<int>(n.leaf.variables.size());
   } else {
+    // One merge of the children's sorted lists. The first-appearance order is the first child's variables
+    // (in its order, which is by id) and then the second's that the first does not pass: eliminated ones
+    // from the first go straight into n.eliminated, those only the second passes wait in a scratch list.
     const auto& a = nodes_[n.child[0]].passed;
     const auto& b = nodes_[n.child[1]].passed;
+    std::vector<int>& only_b = scratch_eliminated_;
+    only_b.clear();
+    auto emit = [&](int v, int count, bool from_a) {
+      ++stacked;
+      if (count < total_[v]) {
+        n.passed.emplace_back(v, count);
+        return;
+      }
+      (from_a ? n.eliminated : only_b).push_back(v);
+      elim_node_[v] = node;
+    };
     size_t i = 0, j = 0;
     while (i < a.size() || j < b.size()) {
       if (j == b.size() || (i < a.size() && a[i].first < b[j].first)) {
-        merged.push_back(a[i++]);
+        emit(a[i].first, a[i].second, true);
+        ++i;
       } else if (i == a.size() || b[j].first < a[i].first) {
-        merged.push_back(b[j++]);
+        emit(b[j].first, b[j].second, false);
+        ++j;
       } else {
-        merged.emplace_back(a[i].first, a[i].second + b[j].second);
+        emit(a[i].first, a[i].second + b[j].second, true);
         ++i, ++j;
       }
     }
-    for (const auto& [v, c] : a) appearance.push_back(v);
-    for (const auto& [v, c] : b) {
-      if (PassedCount(a, v) == 0) appearance.push_back(v);
-    }
+    n.eliminated.insert(n.eliminated.end(), only_b.begin(), only_b.end());
   }
-  n.eliminated.clear();
-  n.passed.clear();
-  for (int v : appearance) {
-    if (PassedCount(merged, v) == total_[v]) {
-      n.eliminated.push_back(v);
-      elim_node_[v] = node;
-    }
-  }
-  for (const auto& vc : merged) {
-    if (vc.second < total_[vc.first]) n.passed.push_back(vc);
-  }
-  n.stacked_variables = static_cast<int>(merged.size());
+  n.stacked_variables = stacked;
   n.update_cost = options_.cost(n.stacked_variables);
   n.worst_cost = n.update_cost;
   if (!n.IsLeaf()) {

@@ -217,14 +217,15 @@ class Treemap {
   std::vector<int> free_nodes_;
   int root_ = -1;
   int leaves_ = 0;
-  std::vector<int> leaf_node_;        // leaf id -> node index, -1 once removed
-  std::vector<int> total_;            // variable -> number of leaves using it
-  std::vector<int> elim_node_;        // variable -> node that eliminates it
-  std::vector<char> marginalizable_;  // variable -> may be dropped by a join
-  std::vector<char> mark_;            // per-node scratch, all zero between calls
-  std::deque<int> queue_;             // nodes to optimise, FIFO
-  std::vector<int> touched_;          // nodes whose lists were recomputed while recording_
-  Eigen::VectorXd scratch_;           // selective Estimate()'s back-substitution values
+  std::vector<int> leaf_node_;           // leaf id -> node index, -1 once removed
+  std::vector<int> total_;               // variable -> number of leaves using it
+  std::vector<int> elim_node_;           // variable -> node that eliminates it
+  std::vector<char> marginalizable_;     // variable -> may be dropped by a join
+  std::vector<char> mark_;               // per-node scratch, all zero between calls
+  std::deque<int> queue_;                // nodes to optimise, FIFO
+  std::vector<int> touched_;             // nodes whose lists were recomputed while recording_
+  Eigen::VectorXd scratch_;              // selective Estimate()'s back-substitution values
+  std::vector<int> scratch_eliminated_;  // ComputeLists: eliminated variables only the second child passes
   bool recording_ = false;
   bool evaluating_ = false;  // tentative moves: no queueing
   int scope_ = -1;           // during a KL run: its lca, above which bookkeeping is left alone
