@@ -6,7 +6,9 @@
 #     The full-scale run that fills results/olson2006 is in the README.
 #  3. Treemap on the generated building, three variants, one run each (about 15 s); the full run that
 #     fills results/treemap_building is in the README.
-#  4. The figures of what ran (scripts/figures.sh) under OUT_DIR/figures; a missing matplotlib is
+#  4. The million-landmark loop at its quick scale (1 tower x 3 stories, about a minute with the Ceres
+#     check); the full 4 x 100 run that fills results/million_loop is in the README.
+#  5. The figures of what ran (scripts/figures.sh) under OUT_DIR/figures; a missing matplotlib is
 #     reported and the charts skipped.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -37,5 +39,8 @@ fi
 build/experiments/treemap_building/treemap_building --repetitions 0 --no-cost-fit --out "$out/treemap_building" \
   > "$out/treemap_building.md"
 cat "$out/treemap_building.md" >&2
+
+build/experiments/million_loop/million_loop --quick --out "$out/million_loop" > "$out/million_loop.md"
+cat "$out/million_loop.md" >&2
 
 scripts/figures.sh "$out" "$out/figures" || echo "main job: some figures failed (see above)" >&2
