@@ -44,6 +44,11 @@ int main(int argc, char** argv) {
   app.add_option("--optimum-fraction", o.optimum_fraction,
                  "Ceres check: RMS distance to the optimum allowed, as a fraction of dead reckoning's")
       ->capture_default_str();
+  app.add_option("--frames", o.frames.dir, "Video frames of the current story into DIR/frame_00000.png, ...");
+  app.add_option("--every", o.frames.every, "With --frames: a frame every N steps")->capture_default_str();
+  app.add_option("--frames-from", o.frames.from, "With --frames: first step drawn")->capture_default_str();
+  app.add_option("--frames-to", o.frames.to, "With --frames: last step drawn (-1: the end)")
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -55,6 +60,11 @@ int main(int argc, char** argv) {
     o.ceres_check = true;
   }
   o.sparsify = !no_sparsify;
+  if (o.frames.dir.empty() &&
+      (app.count("--every") + app.count("--frames-from") + app.count("--frames-to")) > 0) {
+    std::cerr << "million_loop: --every, --frames-from and --frames-to need --frames\n";
+    return 2;
+  }
   if (std::string why; !o.IsValid(&why)) {
     std::cerr << "million_loop: " << why << "\n";
     return 2;

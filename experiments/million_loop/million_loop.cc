@@ -91,6 +91,11 @@ bool Options::IsValid(std::string* error) const {
   if (loop_gap < 1) return fail("loop gap must be >= 1");
   if (!(linear_tolerance > 0) || !(optimum_fraction > 0)) return fail("tolerances must be > 0");
   if (out_dir.empty()) return fail("an output directory is needed");
+  if (frames.every < 1) return fail("--every must be >= 1");
+  if (frames.from < 0 || (frames.to >= 0 && frames.to < frames.from))
+    return fail("bad --frames-from/--frames-to");
+  if (frames.width < 2 || frames.height < 2 || frames.width % 2 || frames.height % 2)
+    return fail("frame size must be even and >= 2");
   return true;
 }
 
@@ -109,6 +114,12 @@ json ToJson(const Options& o) {
           {"ceres_check", o.ceres_check},
           {"linear_tolerance", o.linear_tolerance},
           {"optimum_fraction", o.optimum_fraction},
+          {"frames",
+           {{"dir", o.frames.dir},
+            {"every", o.frames.every},
+            {"from", o.frames.from},
+            {"to", o.frames.to},
+            {"size", {o.frames.width, o.frames.height}}}},
           {"out_dir", o.out_dir}};
 }
 
@@ -125,6 +136,7 @@ Result Run(const Options& o) {
   std::optional<WorldRecorder> recorder;
   if (o.ceres_check) recorder.emplace();
   StartStory start(world);  // the start story's map, for the before/after snapshots
+  LevelFrames frames(o.frames, world);
 
   const bool tty = isatty(STDERR_FILENO) != 0;
   json rows = json::array(), full_estimates = json::array(), walks = json::array(),
@@ -208,6 +220,7 @@ Result Run(const Options& o) {
       events.back().max_cpu = cpu;
       events.back().max_cpu_step = t;
     }
+    frames.Observe(ms, driver);
     ++block.steps;
     block.sum_cpu += cpu;
     if (cpu > block.max_cpu) block.max_cpu = cpu, block.max_step = t;
@@ -296,6 +309,7 @@ Result Run(const Options& o) {
                    {"peak_rss_mb", PeakRssMb()},
                    {"poses_dropped", ds.dropped_poses},
                    {"poses_sparsified", ds.sparsified_poses},
+                   {"frames_written", frames.written()},
                    {"backend", ToJson(ds.backend)}};
   out["final_loop"] = events_json.empty() ? json(nullptr) : events_json.back();
   out["loop_events"] = events_json;

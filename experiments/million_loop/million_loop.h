@@ -19,6 +19,7 @@
 #include <nlohmann/json_fwd.hpp>
 #include <string>
 
+#include "frames.h"
 #include "loopbench/sim/million.h"
 
 namespace loopbench::million_loop {
@@ -45,6 +46,7 @@ struct Options {
   bool ceres_check = false;
   double linear_tolerance = 1e-5;  // m, max abs landmark difference (normal equations over ~10 km of path)
   double optimum_fraction = 0.5;
+  FrameOptions frames;  // video frames of the current story (frames.h); off unless frames.dir is set
   std::string out_dir = "out/million_loop";
   std::string command_line;  // for provenance
 
