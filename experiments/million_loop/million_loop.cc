@@ -65,7 +65,8 @@ struct Block {
   int max_step = -1;
 };
 
-// Re-observations of landmarks not seen for loop_gap steps, grouped into events 1000 steps apart.
+// Re-observations of landmarks not seen for loop_gap steps, grouped into events: a new event when 1000
+// steps passed without one, or on another level. The final loop is the last event on the start level.
 struct LoopEvent {
   int first_step = 0, last_step = 0, level = 0, max_gap = 0;
   double first_step_cpu = 0, max_cpu = 0;  // max over [first_step, last_step + 500]
@@ -201,7 +202,7 @@ Result Run(const Options& o) {
     start.Observe(ms);
 
     const bool closes = gap > o.loop_gap;
-    if (closes && (events.empty() || t - events.back().last_step > 1000)) {
+    if (closes && (events.empty() || t - events.back().last_step > 1000 || ms.level != events.back().level)) {
       events.push_back({t, t, ms.level, gap, 0, 0, t});
       if (ms.level == start.level()) start.TakeBefore(driver, t);
     } else if (closes) {
@@ -311,7 +312,13 @@ Result Run(const Options& o) {
                    {"poses_sparsified", ds.sparsified_poses},
                    {"frames_written", frames.written()},
                    {"backend", ToJson(ds.backend)}};
-  out["final_loop"] = events_json.empty() ? json(nullptr) : events_json.back();
+  const LoopEvent* final_loop = nullptr;
+  for (const LoopEvent& e : events) {
+    if (e.level == start.level()) final_loop = &e;
+  }
+  if (final_loop == nullptr && !events.empty()) final_loop = &events.back();
+  out["final_loop"] =
+      final_loop ? events_json[static_cast<size_t>(final_loop - events.data())] : json(nullptr);
   out["loop_events"] = events_json;
   out["blocks"] = rows;
   out["full_estimates"] = full_estimates;
@@ -338,10 +345,10 @@ Result Run(const Options& o) {
     << " ms (original 421-442 ms)\n"
     << "engine memory: " << peak_engine_mb << " MB, peak RSS " << PeakRssMb()
     << " MB (original 1,050.6 MB)\n";
-  if (!events.empty()) {
-    s << "final loop: closes at step " << events.back().first_step << " (level " << events.back().level
-      << "), that step " << 1e3 * events.back().first_step_cpu << " ms, slowest around it "
-      << 1e3 * events.back().max_cpu << " ms at step " << events.back().max_cpu_step << "\n";
+  if (final_loop) {
+    s << "final loop: closes at step " << final_loop->first_step << " (level " << final_loop->level
+      << "), that step " << 1e3 * final_loop->first_step_cpu << " ms, slowest around it "
+      << 1e3 * final_loop->max_cpu << " ms at step " << final_loop->max_cpu_step << "\n";
   }
   if (out.contains("ceres_check")) s << CheckSummary(out["ceres_check"]);
   result.summary = s.str();
