@@ -115,8 +115,7 @@ json ToJson(const Options& o) {
           {"run_ceres", o.run_ceres},
           {"ceres_max_seconds", o.ceres_max_seconds},
           {"ceres_max_iterations", o.ceres_max_iterations},
-          {"quick", o.quick},
-          {"million_world_built_in", MillionWorldAvailable()}};
+          {"quick", o.quick}};
 }
 
 PowerFit FitPower(const std::vector<double>& x, const std::vector<double>& y) {
@@ -152,11 +151,6 @@ std::string Run(const Options& o) {
     WorldSpec spec = ParseWorldSpec(text, o.seed);
     if (spec.kind == "million") spec.seed = o.million_seed;
     json w = {{"world", spec.Id()}, {"kind", spec.kind}, {"seed", spec.seed}};
-    if (spec.kind == "million" && !MillionWorldAvailable()) {
-      w["skipped"] = "sim/million is not part of this build";
-      worlds.push_back(w);
-      continue;
-    }
     Progress(spec.Id() + ": counting");
     w["counts"] = CountWorld(spec);
     const int n = w["counts"]["n_landmarks"];

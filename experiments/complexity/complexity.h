@@ -23,8 +23,7 @@ namespace loopbench::complexity {
 struct Options {
   std::uint64_t seed = 1;          // the building's seed (sim/building.h)
   std::uint64_t million_seed = 2;  // the million tour's (MillionOptions' default, ACTIVATENOISE 2)
-  // World specs (worlds.h). Worlds of the million tour are skipped with a note when sim/million is not
-  // part of the build.
+  // World specs (worlds.h), in order.
   std::vector<std::string> worlds = {"building:100", "building:200", "building:400", "building",
                                      "million:1x1",  "million:1x2",  "million:1x4",  "million:1x10",
                                      "million:1x40", "million:4x25", "million:4x100"};

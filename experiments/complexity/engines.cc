@@ -91,6 +91,7 @@ EngineResult RunTreemap(const WorldSpec& world, const TreemapRunOptions& o) {
   d.step_estimate = Slam2DOptions::StepEstimate::kLevel;
   d.keep_measurements = false;
   d.record_tree_stats = false;
+  d.keep_trace = false;  // the step times are taken here; a trace row per step would grow with p
   Slam2DDriver driver(d);
   std::unique_ptr<StepStream> stream = OpenWorld(world);
   WorldStep w;
@@ -167,6 +168,7 @@ EngineResult RunTreemap(const WorldSpec& world, const TreemapRunOptions& o) {
                               {"step_estimate", "level"},
                               {"window", d.window},
                               {"keep_measurements", d.keep_measurements},
+                              {"keep_trace", d.keep_trace},
                               {"first_pose_variance", d.first_pose_covariance(0, 0)}};
   return r;
 }

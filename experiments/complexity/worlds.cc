@@ -5,9 +5,7 @@
 #include <stdexcept>
 
 #include "loopbench/sim/building.h"
-#ifdef LOOPBENCH_HAVE_MILLION
 #include "loopbench/sim/million.h"
-#endif
 
 namespace loopbench::complexity {
 namespace {
@@ -46,7 +44,6 @@ class BuildingStream : public StepStream {
   size_t next_ = 0;
 };
 
-#ifdef LOOPBENCH_HAVE_MILLION
 class MillionStream : public StepStream {
  public:
   MillionStream(int towers, int stories, std::uint64_t seed) : world_(Options(towers, stories, seed)) {}
@@ -75,7 +72,6 @@ class MillionStream : public StepStream {
   }
   MillionWorld world_;
 };
-#endif
 
 // Stops after the first step at which `max_landmarks` distinct landmarks have been seen.
 class PrefixStream : public StepStream {
@@ -144,24 +140,12 @@ WorldSpec ParseWorldSpec(const std::string& text, std::uint64_t seed) {
   return s;
 }
 
-bool MillionWorldAvailable() {
-#ifdef LOOPBENCH_HAVE_MILLION
-  return true;
-#else
-  return false;
-#endif
-}
-
 std::unique_ptr<StepStream> OpenWorld(const WorldSpec& spec) {
   std::unique_ptr<StepStream> s;
   if (spec.kind == "building") {
     s = std::make_unique<BuildingStream>(spec.seed);
   } else if (spec.kind == "million") {
-#ifdef LOOPBENCH_HAVE_MILLION
     s = std::make_unique<MillionStream>(spec.towers, spec.stories, spec.seed);
-#else
-    throw std::invalid_argument("world " + spec.Id() + ": sim/million is not part of this build");
-#endif
   } else {
     throw std::invalid_argument("unknown world kind " + spec.kind);
   }

@@ -49,12 +49,8 @@ class StepStream {
   virtual bool Next(WorldStep* step) = 0;
 };
 
-// A fresh stream over the world's steps (deterministic: every call yields the same steps). Throws
-// std::invalid_argument when the million world is asked for but not built into this binary.
+// A fresh stream over the world's steps (deterministic: every call yields the same steps).
 std::unique_ptr<StepStream> OpenWorld(const WorldSpec& spec);
-
-// True when sim/million's generator is part of this build.
-bool MillionWorldAvailable();
 
 struct WorldCounts {
   int landmarks = 0;  // n
