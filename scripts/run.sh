@@ -7,7 +7,8 @@
 #  3. Treemap on the generated building, three variants, one run each (about 15 s); the full run that
 #     fills results/treemap_building is in the README.
 #  4. The million-landmark loop at its quick scale (1 tower x 3 stories, about a minute with the Ceres
-#     check); the full 4 x 100 run that fills results/million_loop is in the README.
+#     check), and the complexity sweep's quick worlds (treemap, EKF, Ceres; a few seconds); the full runs
+#     that fill results/million_loop and results/complexity are in the README.
 #  5. The figures of what ran (scripts/figures.sh) under OUT_DIR/figures; a missing matplotlib is
 #     reported and the charts skipped.
 set -euo pipefail
@@ -42,5 +43,6 @@ cat "$out/treemap_building.md" >&2
 
 build/experiments/million_loop/million_loop --quick --out "$out/million_loop" > "$out/million_loop.md"
 cat "$out/million_loop.md" >&2
+build/experiments/complexity/complexity --quick --out "$out/complexity" > "$out/complexity.md"
 
 scripts/figures.sh "$out" "$out/figures" || echo "main job: some figures failed (see above)" >&2
