@@ -2,6 +2,7 @@
 // million_loop.h.
 
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <iostream>
 
 #include "million_loop.h"
@@ -49,6 +50,8 @@ int main(int argc, char** argv) {
   app.add_option("--frames-from", o.frames.from, "With --frames: first step drawn")->capture_default_str();
   app.add_option("--frames-to", o.frames.to, "With --frames: last step drawn (-1: the end)")
       ->capture_default_str();
+  std::string frame_size;
+  app.add_option("--frame-size", frame_size, "With --frames: WxH, even (default 1024x1024)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -60,9 +63,17 @@ int main(int argc, char** argv) {
     o.ceres_check = true;
   }
   o.sparsify = !no_sparsify;
-  if (o.frames.dir.empty() &&
-      (app.count("--every") + app.count("--frames-from") + app.count("--frames-to")) > 0) {
-    std::cerr << "million_loop: --every, --frames-from and --frames-to need --frames\n";
+  if (!frame_size.empty()) {
+    char x = 0, rest = 0;
+    if (std::sscanf(frame_size.c_str(), "%d%c%d%c", &o.frames.width, &x, &o.frames.height, &rest) != 3 ||
+        x != 'x') {
+      std::cerr << "million_loop: --frame-size must be WxH, got '" << frame_size << "'\n";
+      return 2;
+    }
+  }
+  if (o.frames.dir.empty() && (app.count("--every") + app.count("--frames-from") + app.count("--frames-to") +
+                               app.count("--frame-size")) > 0) {
+    std::cerr << "million_loop: --every, --frames-from, --frames-to and --frame-size need --frames\n";
     return 2;
   }
   if (std::string why; !o.IsValid(&why)) {
