@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <utility>
 
 #include "loopbench/plots/floor_plan.h"
 #include "loopbench/plots/png.h"
@@ -13,8 +14,9 @@
 
 namespace loopbench::million_loop {
 
-LevelFrames::LevelFrames(const FrameOptions& options, const MillionWorld& world)
-    : options_(options), world_(world) {
+LevelFrames::LevelFrames(const FrameOptions& options, const MillionWorld& world,
+                         std::map<std::string, std::string> text)
+    : options_(options), world_(world), text_(std::move(text)) {
   if (!options_.dir.empty()) std::filesystem::create_directories(options_.dir);
 }
 
@@ -60,6 +62,8 @@ void LevelFrames::Observe(const MillionStep& step, const Slam2DDriver& driver) {
   MapLegend legend;
   const Image image = DrawMap(scene, renderer_, draw, &legend);
   std::map<std::string, std::string> text = legend.TextChunks();
+  text.insert(text_.begin(), text_.end());
+  text["step"] = std::to_string(t);
   text["Caption"] = "million_loop: step " + std::to_string(t) + ", tower " + std::to_string(step.tower) +
                     " story " + std::to_string(step.story) + ", " + std::to_string(scene.landmarks.size()) +
                     " landmarks on this story";

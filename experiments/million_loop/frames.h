@@ -6,6 +6,7 @@
 // Frames are drawn after the step, outside its timing, from the estimates the step itself computed (the
 // per-story estimate), so they change nothing. frame_00000.png, frame_00001.png, ... under dir.
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -28,7 +29,9 @@ struct FrameOptions {
 
 class LevelFrames {
  public:
-  LevelFrames(const FrameOptions& options, const MillionWorld& world);
+  // `text`: PNG text chunks added to every frame (the run's provenance, plots/frames.h ProvenanceText).
+  LevelFrames(const FrameOptions& options, const MillionWorld& world,
+              std::map<std::string, std::string> text);
 
   // Every step, after the driver took it.
   void Observe(const MillionStep& step, const Slam2DDriver& driver);
@@ -37,6 +40,7 @@ class LevelFrames {
  private:
   FrameOptions options_;
   const MillionWorld& world_;
+  std::map<std::string, std::string> text_;
   std::vector<std::vector<int>> level_landmarks_;  // level -> landmark ids seen, in order of first sighting
   std::vector<char> seen_;
   OsmesaRenderer renderer_;

@@ -16,6 +16,7 @@
 #include <stdexcept>
 
 #include "check.h"
+#include "loopbench/plots/frames.h"
 #include "loopbench/report/provenance.h"
 #include "loopbench/treemap/slam2d_driver.h"
 #include "loopbench/treemap/solve.h"
@@ -137,7 +138,7 @@ Result Run(const Options& o) {
   std::optional<WorldRecorder> recorder;
   if (o.ceres_check) recorder.emplace();
   StartStory start(world);  // the start story's map, for the before/after snapshots
-  LevelFrames frames(o.frames, world);
+  LevelFrames frames(o.frames, world, ProvenanceText(out["provenance"]));
 
   const bool tty = isatty(STDERR_FILENO) != 0;
   json rows = json::array(), full_estimates = json::array(), walks = json::array(),

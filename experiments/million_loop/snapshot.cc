@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "loopbench/plots/floor_plan.h"
+#include "loopbench/plots/frames.h"
 #include "loopbench/plots/osmesa_renderer.h"
 #include "loopbench/plots/png.h"
 #include "loopbench/plots/scene.h"
@@ -78,6 +79,7 @@ void StartStory::Write(const std::string& dir, json* out) const {
       MapLegend legend;
       const Image image = DrawMap(scene, renderer, draw, &legend);
       std::map<std::string, std::string> text = legend.TextChunks();
+      text.merge(ProvenanceText((*out)["provenance"]));
       text["Caption"] = std::string("million_loop: start story ") + name + " the final loop, step " +
                         std::to_string(snap->step);
       WritePng(image, png, text);
