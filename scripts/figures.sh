@@ -74,4 +74,15 @@ print(" ".join(f for f in files if not os.path.exists(os.path.join(sys.argv[2], 
     chart "$out/$name.png" "$charts/chart.py" "$spec" --data "$results"
   fi
 done
+
+# (c) the million-landmark run's start story before and after its final loop: drawn by million_loop itself
+# (OSMesa), copied here.
+for when in before after; do
+  src="$results/million_loop/start_$when.png"
+  if [ -f "$src" ]; then
+    cp "$src" "$out/million_loop_start_$when.png" && say "wrote $out/million_loop_start_$when.png"
+  else
+    say "(c) million_loop_start_$when skipped: no $src"
+  fi
+done
 exit $failed
