@@ -21,6 +21,7 @@
 #include "loopbench/plots/scene.h"
 #include "loopbench/sgd/olson.h"
 #include "loopbench/sim/manhattan.h"
+#include "png_read_back.h"
 
 namespace loopbench {
 namespace {
@@ -41,36 +42,8 @@ std::string FreshDir(const std::string& name) {
   return path;
 }
 
-struct Png {
-  bool ok = false;
-  int width = 0, height = 0;
-  std::map<std::string, std::string> text;
-};
-
-// With libpng directly, not through the library under test.
-Png ReadPng(const std::string& path) {
-  Png r;
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (f == nullptr) return r;
-  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
-  png_infop info = png_create_info_struct(png);
-  if (setjmp(png_jmpbuf(png))) {
-    png_destroy_read_struct(&png, &info, nullptr);
-    std::fclose(f);
-    return Png{};
-  }
-  png_init_io(png, f);
-  png_read_png(png, info, PNG_TRANSFORM_EXPAND, nullptr);
-  r.width = static_cast<int>(png_get_image_width(png, info));
-  r.height = static_cast<int>(png_get_image_height(png, info));
-  png_textp text = nullptr;
-  const int n = png_get_text(png, info, &text, nullptr);
-  for (int i = 0; i < n; ++i) r.text[text[i].key] = text[i].text;
-  png_destroy_read_struct(&png, &info, nullptr);
-  std::fclose(f);
-  r.ok = true;
-  return r;
-}
+using Png = loopbench::testing::PngReadBack;
+Png ReadPng(const std::string& path) { return loopbench::testing::ReadPngBack(path); }
 
 // The frames in `dir`, in order, checking that their names are frame_00000.png, frame_00001.png, ...
 std::vector<Png> Frames(const std::string& dir) {

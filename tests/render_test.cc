@@ -20,6 +20,7 @@
 #include "loopbench/plots/osmesa_renderer.h"
 #include "loopbench/plots/png.h"
 #include "loopbench/plots/scene.h"
+#include "png_read_back.h"
 
 namespace loopbench {
 namespace {
@@ -206,44 +207,8 @@ TEST(Scene, FromProblemSplitsOdometryAndLoopClosuresAndMatchesTruthById) {
   EXPECT_NE(s.caption.find("3 poses, 1 landmarks, 2 odometry edges, 1 loop closures"), std::string::npos);
 }
 
-struct ReadBack {
-  int width = 0, height = 0;
-  std::vector<std::uint8_t> rgba;
-  std::map<std::string, std::string> text;
-};
-
-// With libpng directly, not through the library under test.
-ReadBack ReadPngFile(const std::string& path) {
-  ReadBack r;
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (f == nullptr) return r;
-  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
-  png_infop info = png_create_info_struct(png);
-  if (setjmp(png_jmpbuf(png))) {
-    png_destroy_read_struct(&png, &info, nullptr);
-    std::fclose(f);
-    return ReadBack{};
-  }
-  png_init_io(png, f);
-  png_read_png(png, info, PNG_TRANSFORM_EXPAND | PNG_TRANSFORM_STRIP_16, nullptr);
-  r.width = static_cast<int>(png_get_image_width(png, info));
-  r.height = static_cast<int>(png_get_image_height(png, info));
-  const int channels = png_get_channels(png, info);
-  png_bytepp rows = png_get_rows(png, info);
-  for (int y = 0; y < r.height; ++y)
-    for (int x = 0; x < r.width; ++x)
-      for (int c = 0; c < 4; ++c) r.rgba.push_back(c < channels ? rows[y][x * channels + c] : 255);
-  png_textp text = nullptr;
-  const int n = png_get_text(png, info, &text, nullptr);
-  for (int i = 0; i < n; ++i) {
-    const size_t length =
-        text[i].compression >= PNG_ITXT_COMPRESSION_NONE ? text[i].itxt_length : text[i].text_length;
-    r.text[text[i].key] = std::string(text[i].text, length);
-  }
-  png_destroy_read_struct(&png, &info, nullptr);
-  std::fclose(f);
-  return r;
-}
+using ReadBack = loopbench::testing::PngReadBack;
+ReadBack ReadPngFile(const std::string& path) { return loopbench::testing::ReadPngBack(path); }
 
 TEST(Png, RoundTripsPixelsAndTextChunks) {
   OsmesaRenderer renderer;

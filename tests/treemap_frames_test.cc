@@ -20,6 +20,7 @@
 #include "loopbench/io/g2o.h"
 #include "loopbench/sim/small_world.h"
 #include "loopbench/treemap/solve.h"
+#include "png_read_back.h"
 
 namespace loopbench {
 namespace {
@@ -41,42 +42,15 @@ std::string FreshDir(const std::string& name) {
   return path;
 }
 
-struct Png {
-  bool ok = false;
-  int width = 0, height = 0;
+struct Png : loopbench::testing::PngReadBack {
   std::vector<Colour> pixels;  // rows top to bottom
-  std::map<std::string, std::string> text;
 };
 
-// With libpng directly, not through the library under test.
 Png ReadPng(const std::string& path) {
   Png r;
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (f == nullptr) return r;
-  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
-  png_infop info = png_create_info_struct(png);
-  if (setjmp(png_jmpbuf(png))) {
-    png_destroy_read_struct(&png, &info, nullptr);
-    std::fclose(f);
-    return Png{};
-  }
-  png_init_io(png, f);
-  png_read_png(png, info, PNG_TRANSFORM_EXPAND | PNG_TRANSFORM_STRIP_16, nullptr);
-  r.width = static_cast<int>(png_get_image_width(png, info));
-  r.height = static_cast<int>(png_get_image_height(png, info));
-  const int channels = png_get_channels(png, info);
-  png_bytepp rows = png_get_rows(png, info);
-  for (int y = 0; y < r.height; ++y)
-    for (int x = 0; x < r.width; ++x) {
-      const png_bytep p = rows[y] + x * channels;
-      r.pixels.push_back({p[0], p[1], p[2], 255});
-    }
-  png_textp text = nullptr;
-  const int n = png_get_text(png, info, &text, nullptr);
-  for (int i = 0; i < n; ++i) r.text[text[i].key] = text[i].text;
-  png_destroy_read_struct(&png, &info, nullptr);
-  std::fclose(f);
-  r.ok = true;
+  static_cast<loopbench::testing::PngReadBack&>(r) = loopbench::testing::ReadPngBack(path);
+  for (size_t i = 0; i + 3 < r.rgba.size(); i += 4)
+    r.pixels.push_back({r.rgba[i], r.rgba[i + 1], r.rgba[i + 2], 255});
   return r;
 }
 
