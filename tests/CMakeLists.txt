@@ -68,6 +68,11 @@ target_link_libraries(treemap_frames_test PRIVATE loopbench::plots PNG::PNG nloh
 target_compile_definitions(treemap_frames_test PRIVATE LOOPBENCH_CLI="$<TARGET_FILE:loopbench>"
                                                        LOOPBENCH_TREEMAP_BUILDING="$<TARGET_FILE:treemap_building>")
 add_dependencies(treemap_frames_test loopbench treemap_building)
+# treemap_building --laps: the repeated tour and its per-lap worst-case cost.
+loopbench_test(treemap_building_laps_test)
+target_link_libraries(treemap_building_laps_test PRIVATE nlohmann_json::nlohmann_json)
+target_compile_definitions(treemap_building_laps_test PRIVATE LOOPBENCH_TREEMAP_BUILDING="$<TARGET_FILE:treemap_building>")
+add_dependencies(treemap_building_laps_test treemap_building)
 
 # The chart scripts (plots/charts), with Debian's python3 and python3-matplotlib; skipped without matplotlib.
 add_test(NAME Charts.Python COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/charts_test.py)

@@ -155,6 +155,32 @@ TEST(Building, FloorPlanJsonHasWallsAndDoors) {
   for (const auto& wall : j["walls"]) EXPECT_EQ(wall.size(), 4u);
 }
 
+TEST(Building, LapsDriveTheSameTourAgain) {
+  const BuildingWorld& one = DefaultWorld();
+  BuildingOptions o;
+  o.laps = 2;
+  const BuildingWorld two = GenerateBuilding(o);
+  const size_t lap = one.true_poses.size() - 1;  // steps per lap
+  ASSERT_EQ(two.true_poses.size(), 2 * lap + 1);
+  EXPECT_EQ(two.stats.steps, 2 * one.stats.steps);
+  EXPECT_NEAR(two.stats.path_length, 2 * one.stats.path_length, 1e-9 * one.stats.path_length);
+  EXPECT_EQ(two.stats.rooms_visited, one.stats.rooms_visited);
+  // The second lap is the first moved by the tour's closing gap (the tour is closed: a few centimetres).
+  double gap = 0;
+  for (size_t j = 0; j <= lap; ++j) {
+    EXPECT_EQ(two.true_poses[j].translation(), one.true_poses[j].translation());
+    const SE2& a = two.true_poses[lap + j];
+    const SE2& b = one.true_poses[j];
+    gap = std::max(gap, (a.translation() - b.translation()).norm());
+    EXPECT_NEAR(std::remainder(a.theta() - b.theta(), 2 * M_PI), 0.0, 1e-6);
+  }
+  EXPECT_LT(gap, 0.1);
+  // Every marker of the one-lap map is seen again; markers seen once per lap now pass min_observations.
+  EXPECT_GE(two.stats.landmarks, one.stats.landmarks);
+  EXPECT_LE(two.stats.landmarks, one.stats.markers_placed);
+  EXPECT_EQ(two.problem.poses.size(), two.true_poses.size());
+}
+
 TEST(Building, InvalidOptionsThrow) {
   BuildingOptions o;
   o.step_length = 0;
@@ -165,6 +191,12 @@ TEST(Building, InvalidOptionsThrow) {
   o = BuildingOptions{};
   o.sigma_along = -1;
   EXPECT_FALSE(o.IsValid(nullptr));
+  for (int laps : {0, 21}) {
+    o = BuildingOptions{};
+    o.laps = laps;
+    EXPECT_FALSE(o.IsValid(&why));
+    EXPECT_NE(why.find("laps"), std::string::npos);
+  }
 }
 
 }  // namespace

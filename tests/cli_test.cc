@@ -67,6 +67,7 @@ TEST(Cli, BadUsageExitsTwo) {
   EXPECT_EQ(RunCli("solve").exit_code, 2);  // --in is required
   EXPECT_EQ(RunCli("solve --in x.g2o --init sideways").exit_code, 2);
   EXPECT_EQ(RunCli("convert a b --to json").exit_code, 2);
+  EXPECT_EQ(RunCli("generate building --laps 0 --out " + ::testing::TempDir() + "/laps0").exit_code, 2);
   // Valid options that the chosen engine would ignore, and values the engines reject.
   const std::string in = WriteFile("usage.g2o", kGood);
   EXPECT_EQ(RunCli("solve --engine ceres --trace t.json --in " + in).exit_code, 2);

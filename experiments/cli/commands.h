@@ -87,6 +87,7 @@ int RunGenerateManhattan(const GenerateManhattanCommandOptions& options);
 // DIR/world.json (options, stats, the DLR reference numbers, provenance).
 struct GenerateBuildingCommandOptions {
   std::uint64_t seed = 1;
+  int laps = 1;
   std::string out;  // directory
   std::string command_line;
 };

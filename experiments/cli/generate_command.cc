@@ -98,6 +98,7 @@ int RunGenerateManhattan(const GenerateManhattanCommandOptions& o) {
 int RunGenerateBuilding(const GenerateBuildingCommandOptions& o) {
   BuildingOptions options;
   options.seed = o.seed;
+  options.laps = o.laps;
   if (std::string why; !options.IsValid(&why)) throw UsageError(why);
 
   std::error_code ec;

@@ -147,6 +147,8 @@ int main(int argc, char** argv) {
   CLI::App* building_cmd = generate_cmd->add_subcommand(
       "building", "A DLR-like office building: world.g2o, truth.g2o, plan.json, world.json");
   building_cmd->add_option("--seed", building.seed, "Random seed")->capture_default_str();
+  building_cmd->add_option("--laps", building.laps, "Times the tour is driven (1 to 20)")
+      ->capture_default_str();
   building_cmd->add_option("--out", building.out, "Output directory")->required();
 
   GenerateMillionCommandOptions million;

@@ -243,6 +243,48 @@ json LogGrowthJson(const std::vector<Slam2DStepRecord>& trace) {
            "about ln 3300 / ln 330 = 1.4 (less with a constant term)"}};
 }
 
+json LapGrowthJson(const std::vector<Slam2DStepRecord>& trace, int laps) {
+  if (laps < 2 || trace.size() < static_cast<size_t>(2 * laps)) return nullptr;
+  const size_t per_lap = (trace.size() - 1) / laps;  // trace[0] is the first pose's step
+  json per = json::array();
+  std::vector<double> medians, log_step, step, cost;
+  for (int lap = 0; lap < laps; ++lap) {
+    const size_t from = 1 + lap * per_lap, to = lap + 1 == laps ? trace.size() : from + per_lap;
+    std::vector<double> in_lap;
+    int height = 0, node = 0;
+    for (size_t k = from; k < to; ++k) {
+      const Slam2DStepRecord& r = trace[k];
+      in_lap.push_back(1e6 * r.worst_case_cost);
+      height = std::max(height, r.height);
+      node = std::max(node, r.largest_node);
+      if (lap == 0) continue;
+      log_step.push_back(std::log(static_cast<double>(r.step)));
+      step.push_back(r.step);
+      cost.push_back(1e6 * r.worst_case_cost);
+    }
+    medians.push_back(Median(in_lap));
+    per.push_back({{"lap", lap + 1},
+                   {"from_step", trace[from].step},
+                   {"to_step", trace[to - 1].step},
+                   {"worst_median_us", medians.back()},
+                   {"worst_max_us", *std::max_element(in_lap.begin(), in_lap.end())},
+                   {"height_max", height},
+                   {"largest_node_max", node},
+                   {"leaves_at_end", trace[to - 1].leaves}});
+  }
+  const LineFit log_fit = FitLine(log_step, cost), linear_fit = FitLine(step, cost);
+  const double first = static_cast<double>(trace[1 + per_lap].step), last = trace.back().step;
+  return {{"laps", per},
+          {"after_first_lap",
+           {{"model", "worst_case_cost_us ~ a + b ln(step), laps 2 on (the map complete)"},
+            {"log_fit", {{"a_us", log_fit.a}, {"b_us", log_fit.b}, {"r2", log_fit.r2}}},
+            {"linear_fit_for_contrast",
+             {{"a_us", linear_fit.a}, {"b_us_per_step", linear_fit.b}, {"r2", linear_fit.r2}}},
+            {"median_ratio_last_lap_over_second", medians.back() / medians[1]},
+            {"steps_ratio", last / first},
+            {"log_ratio_for_reference", std::log(last) / std::log(first)}}}};
+}
+
 json MemoryGrowthJson(const std::vector<Slam2DStepRecord>& trace, const std::vector<StepExtra>& extra) {
   std::vector<double> n, steps, bytes;
   for (size_t k = 0; k < trace.size(); ++k) {

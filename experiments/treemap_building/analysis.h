@@ -60,6 +60,12 @@ nlohmann::json SeriesJson(const std::vector<Slam2DStepRecord>& trace, const std:
 // 3300 (or the last step) of the cost and of its running maximum.
 nlohmann::json LogGrowthJson(const std::vector<Slam2DStepRecord>& trace);
 
+// With the tour driven `laps` times (BuildingOptions::laps, equal laps of steps): per lap the worst-case
+// cost (median, max), the tree's height, k and leaves; and over the laps after the first (the map is
+// complete, only poses are added) the fit a + b ln(step) and the last lap's median over the second's beside
+// ln(last step) / ln(second lap's first step). Null for one lap.
+nlohmann::json LapGrowthJson(const std::vector<Slam2DStepRecord>& trace, int laps);
+
 // engine memory_bytes against landmarks seen and against steps (linear fits).
 nlohmann::json MemoryGrowthJson(const std::vector<Slam2DStepRecord>& trace,
                                 const std::vector<StepExtra>& extra);

@@ -17,6 +17,9 @@ int main(int argc, char** argv) {
       "Ceres'\n"
       "nonlinear optimum and the ground truth. Writes JSON and summary.md under --out; prints the summary."};
   app.add_option("--seed", o.seed, "Seed of the generated building")->capture_default_str();
+  app.add_option("--laps", o.laps,
+                 "Times the generated building's tour is driven (the map is complete after one)")
+      ->capture_default_str();
   app.add_option("--in", o.in, "Landmark file (g2o) instead of the generated building");
   app.add_option("--truth", o.truth, "Its ground truth (same vertices, true estimates)");
   app.add_option("--out", o.out_dir, "Output directory")->capture_default_str();

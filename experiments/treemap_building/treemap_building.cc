@@ -26,8 +26,10 @@ Input LoadInput(const Options& o) {
   if (o.in.empty()) {
     BuildingOptions b;
     b.seed = o.seed;
+    b.laps = o.laps;
     BuildingWorld world = GenerateBuilding(b);
     in.name = "building_seed" + std::to_string(o.seed);
+    if (o.laps > 1) in.name += "_laps" + std::to_string(o.laps);
     in.problem = std::move(world.problem);
     in.true_poses = std::move(world.true_poses);
     in.true_landmarks = std::move(world.true_landmarks);
@@ -134,6 +136,8 @@ bool Options::IsValid(std::string* error) const {
   if (repetitions < 0) return fail("repetitions must be >= 0");
   if (exact_relinearizations < 0) return fail("exact_relinearizations must be >= 0");
   if (series_every < 1) return fail("series_every must be >= 1");
+  if (laps < 1 || laps > 20) return fail("laps must be in [1, 20]");
+  if (laps > 1 && !in.empty()) return fail("--laps is for the generated building, not --in");
   if (out_dir.empty()) return fail("out_dir must be given");
   if (variants.empty()) return fail("no variant to run");
   for (const std::string& name : variants) {
@@ -146,6 +150,7 @@ bool Options::IsValid(std::string* error) const {
 
 json ToJson(const Options& o) {
   return {{"seed", o.seed},
+          {"laps", o.laps},
           {"in", o.in},
           {"truth", o.truth},
           {"out_dir", o.out_dir},

@@ -251,6 +251,7 @@ VariantResult RunVariant(const VariantSpec& v, const Input& in, const std::vecto
       "bytes: the backend's own count (matrices, lists, node records); RSS: the whole process "
       "(world, Ceres' optimum, earlier variants included)";
   r["worst_case_cost_growth"] = LogGrowthJson(trace);
+  if (o.laps > 1) r["worst_case_cost_by_lap"] = LapGrowthJson(trace, o.laps);
 
   // Accuracy of the incremental map (after the last step and a full estimate).
   json accuracy;

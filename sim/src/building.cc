@@ -91,6 +91,7 @@ bool BuildingOptions::IsValid(std::string* error) const {
     return fail("room_penetration + room_loop_side must fit in a room (<= 4.5 m), side > 0");
   if (!(room_loop_side <= 2.5)) return fail("room_loop_side must be at most 2.5 m");
   if (!(corner_radius >= 0 && corner_radius <= 1.0)) return fail("corner_radius must be in [0, 1] m");
+  if (!(laps >= 1 && laps <= 20)) return fail("laps must be in [1, 20]");
   if (!(landmark_spacing >= 0.3 && landmark_spacing <= 10))
     return fail("landmark_spacing must be in [0.3, 10] m");
   if (!(landmark_jitter >= 0 && landmark_jitter <= landmark_spacing / 2))
@@ -112,6 +113,7 @@ nlohmann::json BuildingOptions::ToJson() const {
           {"room_penetration", room_penetration},
           {"room_loop_side", room_loop_side},
           {"corner_radius", corner_radius},
+          {"laps", laps},
           {"landmark_spacing", landmark_spacing},
           {"landmark_jitter", landmark_jitter},
           {"landmark_margin", landmark_margin},
@@ -175,8 +177,14 @@ BuildingWorld GenerateBuilding(const BuildingOptions& o) {
   st.rooms = static_cast<int>(plan.rooms.size());
 
   // The true path (headings unwrapped here, wrapped when stored).
-  const std::vector<SE2> path =
+  std::vector<SE2> path =
       SamplePath(RoundCorners(Waypoints(plan, o, &st.rooms_visited), o.corner_radius), o.step_length);
+  const size_t lap_poses = path.size();
+  const SE2 lap_motion = path.back() * Inverse(path.front());
+  SE2 shift = lap_motion;
+  for (int lap = 1; lap < o.laps; ++lap, shift = lap_motion * shift) {
+    for (size_t j = 1; j < lap_poses; ++j) path.push_back(shift * path[j]);
+  }
   const int num_poses = static_cast<int>(path.size());
 
   // What each pose sees, without noise; markers on a grid of cells of the sensor range.

@@ -18,7 +18,11 @@
 // square of side room_loop_side (turning towards its travel direction), comes back out through the door
 // and goes on. Corners are rounded with arcs of corner_radius (less where segments are short). Poses are
 // sampled every step_length metres of arc length; the heading is the path's tangent, unwrapped for the
-// odometry and wrapped to [-pi, pi) in true_poses and the dead-reckoned estimates.
+// odometry and wrapped to [-pi, pi) in true_poses and the dead-reckoned estimates. With laps > 1 the robot
+// drives the same tour (rooms included) again: lap l repeats lap 0's poses after l times the rigid motion
+// from the tour's first pose to its last (the tour is closed, so that motion is a few centimetres and a
+// whole number of turns). The map is complete after the first lap; later laps only add poses and
+// observations, which is how one sees what the step cost does when n stops growing and p does not.
 //
 // Sensor: the floor markers (circular fiducials) within sensor_range and +-sensor_fov/2 of the heading
 // whose line of sight crosses no wall (doors are gaps). Each observation is the marker's true position in
@@ -59,6 +63,7 @@ struct BuildingOptions {
   double room_penetration = 2.0;  // m past the door before the square
   double room_loop_side = 1.0;    // m, side of the square driven in each room
   double corner_radius = 0.4;     // m, rounding of the path's corners
+  int laps = 1;                   // times the tour is driven (1 to 20)
   // Floor markers.
   double landmark_spacing = 1.6;  // m, grid spacing
   double landmark_jitter = 0.25;  // m, uniform +- jitter on each coordinate
