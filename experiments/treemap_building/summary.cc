@@ -70,7 +70,8 @@ std::string SummaryMarkdown(const json& building, const std::vector<json>& varia
       {"full estimate (ms)", "/totals/full_estimate_ms", "%.3f", 1},
       {"engine memory, final (MB)", "/memory/final_bytes", "%.2f", 1e-6},
       {"engine bytes per landmark", "/memory/bytes_per_landmark_final", "%.0f", 1},
-      {"modelled worst-case cost, final (us)", "/worst_case_cost_growth/worst_us_at_late_step", "%.1f", 1},
+      {"modelled worst-case cost, final (us)", "/tree/final/worst_case_cost", "%.1f", 1e6},
+      {"  same at step 3300 (us)", "/worst_case_cost_growth/worst_us_at_late_step", "%.1f", 1},
       {"worst-case cost fit b in a + b ln(step) (us)", "/worst_case_cost_growth/log_fit/b_us", "%.2f", 1},
       {"  R^2 of that fit (linear fit's R^2)", "/worst_case_cost_growth/log_fit/r2", "%.3f", 1},
       {"worst-case cost ratio step 3300 / step 330", "/worst_case_cost_growth/ratio_late_over_330", "%.2f",
@@ -104,6 +105,23 @@ std::string SummaryMarkdown(const json& building, const std::vector<json>& varia
       md << " " << cell << " |";
     }
     md << "\n";
+  }
+  for (const json& v : variants) {
+    const json& laps = Get(v, "/worst_case_cost_by_lap/laps");
+    if (!laps.is_array()) continue;
+    md << "\nWorst-case cost per lap, " << v["variant"].get<std::string>()
+       << " (median / max us; k and height: max over the lap; leaves at its end):";
+    for (const json& l : laps) {
+      md << (l["lap"] == 1 ? " " : "; ") << l["lap"].get<int>() << ": "
+         << Number(l["worst_median_us"], "%.0f") << " / " << Number(l["worst_max_us"], "%.0f") << ", k "
+         << l["largest_node_max"].get<int>() << ", h " << l["height_max"].get<int>() << ", "
+         << l["leaves_at_end"].get<int>() << " leaves";
+    }
+    const json& after = Get(v, "/worst_case_cost_by_lap/after_first_lap");
+    md << ". Laps 2 on: last lap's median / second's "
+       << Number(after["median_ratio_last_lap_over_second"], "%.2f") << " (ln ratio "
+       << Number(after["log_ratio_for_reference"], "%.2f") << ", steps ratio "
+       << Number(after["steps_ratio"], "%.2f") << ").\n";
   }
   md << "\nCeres' optimum (chi2* = " << Number(Get(building, "/chi2_star"), "%.4f")
      << ", best of four starts) against the truth: RMS landmark error "
