@@ -62,7 +62,7 @@ Slam2DOptions DriverOptions(const Options& o) {
 struct Block {
   int steps = 0;
   double max_cpu = 0, max_wall = 0, max_bookkeeping = 0, max_update = 0, max_estimate = 0;
-  double sum_cpu = 0;
+  double sum_cpu = 0, sum_bookkeeping = 0, sum_update = 0, sum_estimate = 0;  // parts: driver's wall clock
   int max_step = -1;
 };
 
@@ -230,6 +230,9 @@ Result Run(const Options& o) {
     block.max_bookkeeping = std::max(block.max_bookkeeping, r.bookkeeping_seconds + r.relinearize_seconds);
     block.max_update = std::max(block.max_update, r.update_seconds);
     block.max_estimate = std::max(block.max_estimate, r.estimate_seconds);
+    block.sum_bookkeeping += r.bookkeeping_seconds + r.relinearize_seconds;
+    block.sum_update += r.update_seconds;
+    block.sum_estimate += r.estimate_seconds;
 
     if (ms.waypoint) {
       ++waypoints;
@@ -257,6 +260,9 @@ Result Run(const Options& o) {
                       {"max_bookkeeping_ms", 1e3 * block.max_bookkeeping},
                       {"max_update_ms", 1e3 * block.max_update},
                       {"max_estimate_ms", 1e3 * block.max_estimate},
+                      {"mean_bookkeeping_ms", 1e3 * block.sum_bookkeeping / block.steps},
+                      {"mean_update_ms", 1e3 * block.sum_update / block.steps},
+                      {"mean_estimate_ms", 1e3 * block.sum_estimate / block.steps},
                       {"worst_case_cost_ms", 1e3 * driver.treemap().WorstCaseCost()},
                       {"peak_rss_mb", PeakRssMb()}});
       block = Block{};

@@ -7,9 +7,9 @@
 //
 // Writes under out_dir:
 //   million_loop.json  provenance, options, world counts beside the original's, one row per `block` steps
-//                      (slowest step, its parts, worst-case cost, n, m, p, peak RSS), the full estimates at
-//                      waypoints, engine memory walks, the loop-closure events (the final one named with its
-//                      time), totals, and (ceres_check) the comparison with Ceres.
+//                      (slowest step and its parts, the parts' means, worst-case cost, n, m, p, peak RSS),
+//                      the full estimates at waypoints, engine memory walks, the loop-closure events (the
+//                      final one named with its time), totals, and (ceres_check) the comparison with Ceres.
 //   million_loop.partial.json  the same, so far, every checkpoint_seconds during the run ("partial": true).
 //   start_{before,after}.{json,png}: the start story's landmark estimates beside their truth just before
 //                      the final loop closes and after the run, drawn over the floor plan (figure (c)).

@@ -123,8 +123,10 @@ std::vector<double> Treemap::Estimate(const std::vector<int>& variables) {
   // A persistent scratch vector, not one of every variable's size per call: a selective estimate must
   // cost what its paths cost, not O(variables ever allocated). Entries are written top-down before they
   // are read (a marked node's passed variables are eliminated at its marked ancestors).
-  if (scratch_.size() < static_cast<Eigen::Index>(total_.size())) {
-    scratch_.resize(static_cast<Eigen::Index>(total_.size()));
+  // It grows by doubling: resized to the exact count it was a fresh allocation, page faults included, on
+  // every step that adds a variable (8 % of a late million-loop step).
+  if (const auto needed = static_cast<Eigen::Index>(total_.size()); scratch_.size() < needed) {
+    scratch_.resize(std::max(needed, 2 * scratch_.size()));
   }
   Eigen::VectorXd& x = scratch_;
   std::vector<int> stack;

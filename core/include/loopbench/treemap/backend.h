@@ -226,6 +226,7 @@ class Treemap {
   std::vector<int> touched_;             // nodes whose lists were recomputed while recording_
   Eigen::VectorXd scratch_;              // selective Estimate()'s back-substitution values
   std::vector<int> scratch_eliminated_;  // ComputeLists: eliminated variables only the second child passes
+  std::vector<int> scratch_column_;      // JoinSubtree: column of each variable, -1 between calls
   bool recording_ = false;
   bool evaluating_ = false;  // tentative moves: no queueing
   int scope_ = -1;           // during a KL run: its lca, above which bookkeeping is left alone
