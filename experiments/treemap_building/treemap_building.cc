@@ -136,7 +136,9 @@ bool Options::IsValid(std::string* error) const {
   if (repetitions < 0) return fail("repetitions must be >= 0");
   if (exact_relinearizations < 0) return fail("exact_relinearizations must be >= 0");
   if (series_every < 1) return fail("series_every must be >= 1");
-  if (laps < 1 || laps > 20) return fail("laps must be in [1, 20]");
+  BuildingOptions building;  // the generator owns the range of laps
+  building.laps = laps;
+  if (!building.IsValid(error)) return false;
   if (laps > 1 && !in.empty()) return fail("--laps is for the generated building, not --in");
   if (out_dir.empty()) return fail("out_dir must be given");
   if (variants.empty()) return fail("no variant to run");
