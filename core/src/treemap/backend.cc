@@ -211,26 +211,29 @@ void Treemap::RemoveLeaf(int id) {
   RefreshLists();
 }
 
-// Dirty nodes (flag `valid` clear) with every node after its descendants. The dirty set is closed
-// towards the root, so a pre-order walk that only enters dirty children finds all of it.
-std::vector<int> Treemap::DirtyPostOrder(bool Node::*valid, int from) const {
-  std::vector<int> order, stack;
+// Dirty nodes (flag `valid` clear) into *order, with every node after its descendants. The dirty set is
+// closed towards the root, so a pre-order walk that only enters dirty children finds all of it. The caller
+// owns *order (a member scratch: the optimiser calls this twice per tentative move).
+void Treemap::DirtyPostOrder(bool Node::*valid, int from, std::vector<int>* order) {
+  order->clear();
+  std::vector<int>& stack = scratch_stack_;
+  stack.clear();
   if (from >= 0 && !(nodes_[from].*valid)) stack.push_back(from);
   while (!stack.empty()) {
     const int n = stack.back();
     stack.pop_back();
-    order.push_back(n);
+    order->push_back(n);
     if (nodes_[n].IsLeaf()) continue;
     for (int c : nodes_[n].child) {
       if (!(nodes_[c].*valid)) stack.push_back(c);
     }
   }
-  std::reverse(order.begin(), order.end());
-  return order;
+  std::reverse(order->begin(), order->end());
 }
 
 void Treemap::RefreshLists() {
-  for (int n : DirtyPostOrder(&Node::lists_valid, scope_ >= 0 ? scope_ : root_)) ComputeLists(n);
+  DirtyPostOrder(&Node::lists_valid, scope_ >= 0 ? scope_ : root_, &scratch_order_);
+  for (int n : scratch_order_) ComputeLists(n);
 }
 
 // treemap.md §1.3: sum the children's (or the leaf's) counts; a variable whose count reaches its total is

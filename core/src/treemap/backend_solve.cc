@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <map>
 #include <stdexcept>
 #include <string>
 
@@ -21,7 +20,8 @@ constexpr double kRankTolerance = 1e-12;
 }  // namespace
 
 void Treemap::Update() {
-  for (int n : DirtyPostOrder(&Node::factor_valid, root_)) Factorize(n);
+  DirtyPostOrder(&Node::factor_valid, root_, &scratch_order_);
+  for (int n : scratch_order_) Factorize(n);
 }
 
 // treemap.md §1.4: stack, order eliminated-then-passed, unpivoted Householder QR, split.
@@ -30,7 +30,10 @@ void Treemap::Factorize(int node) {
   const int ne = static_cast<int>(n.eliminated.size());
   const int np = static_cast<int>(n.passed.size());
   const int cols = ne + np;
-  std::map<int, int> column;
+  // Column of each variable in the persistent scratch JoinSubtree also uses (-1 between calls): a std::map
+  // here cost a tree of allocations per QR.
+  std::vector<int>& column = scratch_column_;
+  if (column.size() < total_.size()) column.resize(total_.size(), -1);
   for (int i = 0; i < ne; ++i) column[n.eliminated[i]] = i;
   for (int i = 0; i < np; ++i) column[n.passed[i].first] = ne + i;
 
@@ -39,7 +42,7 @@ void Treemap::Factorize(int node) {
     const TreemapLeaf& leaf = n.leaf;
     stacked.setZero(leaf.a.rows(), cols + 1);
     for (size_t j = 0; j < leaf.variables.size(); ++j) {
-      stacked.col(column.at(leaf.variables[j])) = leaf.a.col(static_cast<Eigen::Index>(j));
+      stacked.col(column[leaf.variables[j]]) = leaf.a.col(static_cast<Eigen::Index>(j));
     }
     stacked.col(cols) = leaf.b;
   } else {
@@ -50,29 +53,34 @@ void Treemap::Factorize(int node) {
     for (const Node* c : {&c0, &c1}) {
       const Eigen::Index rows = c->marginal.rows();
       for (size_t j = 0; j < c->passed.size(); ++j) {
-        stacked.block(row, column.at(c->passed[j].first), rows, 1) =
-            c->marginal.col(static_cast<Eigen::Index>(j));
+        stacked.block(row, column[c->passed[j].first], rows, 1) = c->marginal.col(static_cast<Eigen::Index>(j));
       }
       stacked.block(row, cols, rows, 1) = c->marginal.col(c->marginal.cols() - 1);
       row += rows;
     }
   }
+  for (int v : n.eliminated) column[v] = -1;
+  for (const auto& [v, count] : n.passed) column[v] = -1;
   n.scale = stacked.leftCols(cols).norm();
   const Eigen::Index kept = std::min<Eigen::Index>(stacked.rows(), cols + 1);
-  Eigen::MatrixXd r = Eigen::MatrixXd::Zero(kept, cols + 1);
-  if (kept > 0) {
-    const Eigen::HouseholderQR<Eigen::MatrixXd> qr(stacked);
-    r = qr.matrixQR().topRows(kept).triangularView<Eigen::Upper>();
-  }
   const Eigen::Index cond_rows = std::min<Eigen::Index>(ne, kept);
-  n.conditional = r.topRows(cond_rows);
-  n.marginal = r.bottomRightCorner(kept - cond_rows, np + 1);
+  if (kept > 0) {
+    // In place: the factor overwrites the stack (no copy). Either cond_rows == ne, and the marginal block
+    // starts on the diagonal, or the marginal is empty, so both parts are upper triangles of their own.
+    const Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(stacked);
+    n.conditional = stacked.topRows(cond_rows).triangularView<Eigen::Upper>();
+    n.marginal = stacked.block(cond_rows, ne, kept - cond_rows, np + 1).triangularView<Eigen::Upper>();
+  } else {
+    n.conditional.setZero(0, cols + 1);
+    n.marginal.setZero(0, np + 1);
+  }
   n.factor_valid = true;
   ++qr_count_;
 }
 
-// treemap.md §1.5: x_e = R_ee^-1 (d_e - R_ep x_p), with x_p already set by the ancestors.
-void Treemap::BackSubstitute(int node, Eigen::VectorXd* x) const {
+// treemap.md §1.5: x_e = R_ee^-1 (d_e - R_ep x_p), with x_p already set by the ancestors. `rhs` is the
+// caller's scratch (at least ne entries), so the walk over thousands of nodes allocates nothing.
+void Treemap::BackSubstitute(int node, Eigen::VectorXd* x, std::vector<double>* rhs) const {
   const Node& n = nodes_[node];
   const int ne = static_cast<int>(n.eliminated.size());
   if (ne == 0) return;
@@ -85,9 +93,29 @@ void Treemap::BackSubstitute(int node, Eigen::VectorXd* x) const {
     throw std::runtime_error("treemap: rank-deficient elimination at node " + std::to_string(node) +
                              " (variable " + std::to_string(n.eliminated.front()) + "...)");
   }
-  Eigen::VectorXd rhs = n.conditional.col(ne + np);
-  for (int j = 0; j < np; ++j) rhs -= n.conditional.col(ne + j) * (*x)[n.passed[j].first];
-  const Eigen::VectorXd xe = n.conditional.leftCols(ne).triangularView<Eigen::Upper>().solve(rhs);
+  if (rhs->size() < static_cast<size_t>(ne)) rhs->resize(std::max<size_t>(ne, 2 * rhs->size()));
+  // Plain loops: ne is mostly a handful, where Eigen's per-expression setup dominated (a fifth of a small
+  // million-loop run). The operations and their order are Eigen's (axpy per column; for ne <= 8 one panel
+  // of its triangular solver), so the values are bit-identical; larger blocks go through Eigen.
+  double* xe = rhs->data();
+  const double* c = n.conditional.data();
+  const Eigen::Index ld = n.conditional.rows();
+  for (int i = 0; i < ne; ++i) xe[i] = c[(ne + np) * ld + i];
+  for (int j = 0; j < np; ++j) {
+    const double xj = (*x)[n.passed[j].first];
+    const double* col = c + (ne + j) * ld;
+    for (int i = 0; i < ne; ++i) xe[i] -= col[i] * xj;
+  }
+  if (ne <= 8) {
+    for (int i = ne - 1; i >= 0; --i) {
+      if (xe[i] == 0.0) continue;  // as Eigen
+      xe[i] /= c[i * ld + i];
+      for (int h = 0; h < i; ++h) xe[h] -= xe[i] * c[i * ld + h];
+    }
+  } else {
+    Eigen::Map<Eigen::VectorXd> v(xe, ne);
+    n.conditional.leftCols(ne).triangularView<Eigen::Upper>().solveInPlace(v);
+  }
   for (int i = 0; i < ne; ++i) (*x)[n.eliminated[i]] = xe[i];
 }
 
@@ -96,11 +124,12 @@ Eigen::VectorXd Treemap::Estimate() {
   Eigen::VectorXd x = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(total_.size()),
                                                 std::numeric_limits<double>::quiet_NaN());
   std::vector<int> stack;
+  std::vector<double> rhs;
   if (root_ >= 0) stack.push_back(root_);
   while (!stack.empty()) {
     const int n = stack.back();
     stack.pop_back();
-    BackSubstitute(n, &x);
+    BackSubstitute(n, &x, &rhs);
     ++back_substitutions_;
     if (!nodes_[n].IsLeaf()) stack.insert(stack.end(), nodes_[n].child, nodes_[n].child + 2);
   }
@@ -130,12 +159,13 @@ std::vector<double> Treemap::Estimate(const std::vector<int>& variables) {
   }
   Eigen::VectorXd& x = scratch_;
   std::vector<int> stack;
+  std::vector<double> rhs;
   if (!variables.empty()) stack.push_back(root_);
   try {
     while (!stack.empty()) {
       const int n = stack.back();
       stack.pop_back();
-      BackSubstitute(n, &x);
+      BackSubstitute(n, &x, &rhs);
       ++back_substitutions_;
       if (nodes_[n].IsLeaf()) continue;
       for (int c : nodes_[n].child) {

@@ -193,7 +193,7 @@ class Treemap {
   void Invalidate(int node);
   void ChangeVariables(int leaf_node, const std::vector<int>& old_vars, const std::vector<int>& new_vars);
   int DescendToElimination(int variable, int from, int new_total) const;
-  std::vector<int> DirtyPostOrder(bool Node::*valid, int from) const;
+  void DirtyPostOrder(bool Node::*valid, int from, std::vector<int>* order);
   void RefreshLists();
   void ComputeLists(int node);
   void Factorize(int node);
@@ -209,7 +209,7 @@ class Treemap {
   bool TryJoin(int node);
   int ReplaceByLeaf(int node, TreemapLeaf leaf);
   void Enqueue(int node);
-  void BackSubstitute(int node, Eigen::VectorXd* x) const;
+  void BackSubstitute(int node, Eigen::VectorXd* x, std::vector<double>* rhs) const;
   void EnsureVariable(int variable);
 
   TreemapOptions options_;
@@ -226,7 +226,9 @@ class Treemap {
   std::vector<int> touched_;             // nodes whose lists were recomputed while recording_
   Eigen::VectorXd scratch_;              // selective Estimate()'s back-substitution values
   std::vector<int> scratch_eliminated_;  // ComputeLists: eliminated variables only the second child passes
-  std::vector<int> scratch_column_;      // JoinSubtree: column of each variable, -1 between calls
+  std::vector<int> scratch_column_;      // Factorize, JoinSubtree: column of each variable, -1 between calls
+  std::vector<int> scratch_order_;       // Update, RefreshLists: the dirty nodes, children first
+  std::vector<int> scratch_stack_;       // DirtyPostOrder's walk
   bool recording_ = false;
   bool evaluating_ = false;  // tentative moves: no queueing
   int scope_ = -1;           // during a KL run: its lca, above which bookkeeping is left alone
