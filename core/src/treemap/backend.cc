@@ -240,6 +240,16 @@ void Treemap::RefreshLists() {
 // eliminated here, in order of first appearance; the rest is passed up in id order.
 void Treemap::ComputeLists(int node) {
   Node& n = nodes_[node];
+  if (saving_) {
+    if (saved_count_ == saved_.size()) saved_.emplace_back();
+    SavedLists& saved = saved_[saved_count_++];
+    saved.node = node;
+    std::swap(saved.eliminated, n.eliminated);
+    std::swap(saved.passed, n.passed);
+    saved.stacked_variables = n.stacked_variables;
+    saved.update_cost = n.update_cost;
+    saved.worst_cost = n.worst_cost;
+  }
   n.eliminated.clear();
   n.passed.clear();
   int stacked = 0;

@@ -134,13 +134,45 @@ void Treemap::UndoMove(const Move& m) {
   InvalidateLists(p);
 }
 
+// RefreshLists() for a tentative move, keeping the lists it overwrites for RestoreLists().
+void Treemap::RefreshListsSaving() {
+  saved_count_ = 0;
+  saving_ = true;
+  RefreshLists();
+  saving_ = false;
+}
+
+// After UndoMove(): the tree is exactly as before the move, so every node the undo dirtied gets back its
+// saved lists, which are what recomputing them would give (their children are unchanged or restored).
+// Variables eliminated there point at them again; nodes a move leaves alone never change their lists.
+// A restore is counted and charged to the budget as the recomputation it replaces, so the optimiser
+// takes the same decisions as when it recomputed; only the merging is saved (about half its list work).
+void Treemap::RestoreLists() {
+  for (size_t k = 0; k < saved_count_; ++k) {
+    SavedLists& saved = saved_[k];
+    Node& n = nodes_[saved.node];
+    if (n.lists_valid) continue;
+    std::swap(saved.eliminated, n.eliminated);
+    std::swap(saved.passed, n.passed);
+    n.stacked_variables = saved.stacked_variables;
+    n.update_cost = saved.update_cost;
+    n.worst_cost = saved.worst_cost;
+    for (int v : n.eliminated) elim_node_[v] = saved.node;
+    n.lists_valid = true;
+    ++list_updates_;
+    bookkeeping_spent_ += options_.cost.Bookkeeping(n.stacked_variables);
+  }
+  saved_count_ = 0;
+  RefreshLists();  // anything the undo dirtied that the move had not (none, by construction)
+}
+
 // The worst-case cost of `lca` if s moved above d (the tree is left as it was).
 double Treemap::TryMove(int s, int d, int lca) {
   const Move m = MoveSubtree(s, d);
-  RefreshLists();
+  RefreshListsSaving();
   const double cost = nodes_[lca].worst_cost;
   UndoMove(m);
-  RefreshLists();
+  RestoreLists();
   return cost;
 }
 
@@ -197,10 +229,10 @@ void Treemap::PlaceNewLeaf(int leaf) {
     if (SharedCount(nodes_[d].passed, nodes_[leaf].passed) == 0) break;
     if (d != old_root) {
       const Move m = MoveSubtree(leaf, d);
-      RefreshLists();
+      RefreshListsSaving();
       const double cost = nodes_[root_].worst_cost;
       UndoMove(m);
-      RefreshLists();
+      RestoreLists();
       if (cost < best - kEpsilon) best = cost, best_d = d;
     }
     if (nodes_[d].IsLeaf()) break;

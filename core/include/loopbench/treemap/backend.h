@@ -203,6 +203,8 @@ class Treemap {
   void Link(int parent, int side, int child);
   void AddLeafCount(int from, int delta);
   double TryMove(int s, int d, int lca);
+  void RefreshListsSaving();
+  void RestoreLists();
   bool BestMove(int lca, int* s, int* d, double* cost);
   void PlaceNewLeaf(int leaf_node);
   bool KlRun(int lca);
@@ -229,6 +231,18 @@ class Treemap {
   std::vector<int> scratch_column_;      // Factorize, JoinSubtree: column of each variable, -1 between calls
   std::vector<int> scratch_order_;       // Update, RefreshLists: the dirty nodes, children first
   std::vector<int> scratch_stack_;       // DirtyPostOrder's walk
+  // A tentative move's overwritten lists (ComputeLists swaps them out while saving_), put back by
+  // RestoreLists() when the move is undone instead of being recomputed. Entries are reused across moves.
+  struct SavedLists {
+    int node = -1;
+    std::vector<int> eliminated;
+    std::vector<std::pair<int, int>> passed;
+    int stacked_variables = 0;
+    double update_cost = 0.0, worst_cost = 0.0;
+  };
+  std::vector<SavedLists> saved_;
+  size_t saved_count_ = 0;
+  bool saving_ = false;
   bool recording_ = false;
   bool evaluating_ = false;  // tentative moves: no queueing
   int scope_ = -1;           // during a KL run: its lca, above which bookkeeping is left alone
