@@ -293,21 +293,27 @@ bool Treemap::KlRun(int lca) {
 }
 
 // The join the optimiser makes by itself: two integrable sibling leaves that share a marginalisable
-// variable nobody else uses (an old pose between its two odometry leaves). It always lowers the cost: the
-// joined leaf stacks fewer variables than their parent did and passes up the same ones.
+// variable nobody else uses (an old pose between its two odometry leaves), when the joined leaf holds at
+// most max(max_join_variables, the larger leaf's count) variables. The joined leaf holds the parent's
+// stacked variables less the dropped ones, plus the variables each leaf eliminates itself (seen by no
+// other leaf) that are not dropped. Those private variables are easy to miss: with the parent's stack
+// alone as the measure, leaves grew a few private landmarks per join, into leaves of over 100 variables
+// whose landmarks, once seen again, are all passed up (the million loop's 0.56 -> 1.29 ms worst-case
+// cost jump at step 432,399 was such a leaf: 109 variables).
 bool Treemap::TryJoin(int node) {
   const Node& n = nodes_[node];
   if (n.IsLeaf()) return false;
   int larger = 0;
+  int joined = n.stacked_variables;
   for (int c : n.child) {
     if (!nodes_[c].IsLeaf() || !nodes_[c].integrable) return false;
     larger = std::max(larger, static_cast<int>(nodes_[c].leaf.variables.size()));
+    for (int v : nodes_[c].eliminated) joined += marginalizable_[v] ? 0 : 1;
   }
   int dropped = 0;
   for (int v : n.eliminated) dropped += marginalizable_[v];
-  if (dropped == 0 || n.stacked_variables - dropped > std::max(larger, options_.max_join_variables)) {
-    return false;
-  }
+  joined -= dropped;
+  if (dropped == 0 || joined > std::max(larger, options_.max_join_variables)) return false;
   JoinSubtree(node);
   return true;
 }
