@@ -334,6 +334,28 @@ TEST(TreemapOptimizer, KeepsARobotRunShallowAndCheap) {
   for (Eigen::Index v = 0; v < xa.size(); ++v) ASSERT_NEAR(xa[v], xb[v], 1e-8 * (1.0 + std::abs(xa[v])));
 }
 
+// Two leaves sharing an old pose are joined only when the joined leaf stays within the bound, counting the
+// variables each leaf eliminates itself: with those left out, leaves used to snowball past 100 variables.
+TEST(TreemapOptimizer, JoinsOnlyLeavesThatStayWithinTheBound) {
+  auto joins = [](std::vector<int> private_a, std::vector<int> private_b) {
+    std::mt19937_64 rng(3);
+    TreemapOptions options;
+    options.max_join_variables = 4;
+    Treemap t(options);
+    for (int v : {0, 1, 2}) t.SetMarginalizable(v);  // the shared pose
+    private_a.insert(private_a.begin(), {0, 1, 2});
+    private_b.insert(private_b.begin(), {0, 1, 2});
+    t.AddLeaf(RandomLeaf(private_a, static_cast<int>(private_a.size()) + 1, rng));
+    t.AddLeaf(RandomLeaf(private_b, static_cast<int>(private_b.size()) + 1, rng));  // Optimize() runs
+    return std::make_pair(t.stats().joins, t.leaf_count());
+  };
+  // Joined: 2 + 2 landmark variables, within max_join_variables = 4.
+  EXPECT_EQ(joins({10, 11}, {20, 21}), std::make_pair(std::int64_t{1}, 1));
+  // Not joined: 6 + 6 private variables make a 12-variable leaf, more than 4 and than either leaf's 9, although
+  // the parent stacks only the 3 shared ones (all dropped).
+  EXPECT_EQ(joins({10, 11, 12, 13, 14, 15}, {20, 21, 22, 23, 24, 25}), std::make_pair(std::int64_t{0}, 2));
+}
+
 TEST(TreemapCostModel, FitRecoversAKnownCubic) {
   TreemapCostModel truth;
   truth.c0 = 2e-6, truth.c1 = 1e-6, truth.c2 = 5e-8, truth.c3 = 2e-9;
