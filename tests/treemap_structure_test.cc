@@ -351,8 +351,8 @@ TEST(TreemapOptimizer, JoinsOnlyLeavesThatStayWithinTheBound) {
   };
   // Joined: 2 + 2 landmark variables, within max_join_variables = 4.
   EXPECT_EQ(joins({10, 11}, {20, 21}), std::make_pair(std::int64_t{1}, 1));
-  // Not joined: 6 + 6 private variables make a 12-variable leaf, more than 4 and than either leaf's 9, although
-  // the parent stacks only the 3 shared ones (all dropped).
+  // Not joined: 6 + 6 private variables make a 12-variable leaf, more than 4 and than either leaf's 9,
+  // although the parent stacks only the 3 shared ones (all dropped).
   EXPECT_EQ(joins({10, 11, 12, 13, 14, 15}, {20, 21, 22, 23, 24, 25}), std::make_pair(std::int64_t{0}, 2));
 }
 

@@ -53,7 +53,8 @@ void Treemap::Factorize(int node) {
     for (const Node* c : {&c0, &c1}) {
       const Eigen::Index rows = c->marginal.rows();
       for (size_t j = 0; j < c->passed.size(); ++j) {
-        stacked.block(row, column[c->passed[j].first], rows, 1) = c->marginal.col(static_cast<Eigen::Index>(j));
+        stacked.block(row, column[c->passed[j].first], rows, 1) =
+            c->marginal.col(static_cast<Eigen::Index>(j));
       }
       stacked.block(row, cols, rows, 1) = c->marginal.col(c->marginal.cols() - 1);
       row += rows;
