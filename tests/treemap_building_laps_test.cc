@@ -1,5 +1,6 @@
-// treemap_building --laps: the generated building's tour driven again, and the per-lap growth of the
-// worst-case cost it reports (experiments/treemap_building/analysis.h, LapGrowthJson).
+// treemap_building's growth of the worst-case cost (experiments/treemap_building/analysis.h): the
+// generated building's tour driven again (--laps, LapGrowthJson), and the fits over the steps before the
+// first large loop closes (--loop-gap, FirstLoopClosure, LogGrowthJson).
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -59,6 +60,51 @@ TEST(TreemapBuildingLaps, RejectsBadLaps) {
   EXPECT_EQ(RunExperiment("--laps 0"), 2);
   EXPECT_EQ(RunExperiment("--laps 21"), 2);
   EXPECT_EQ(RunExperiment("--laps 2 --in some.g2o"), 2);
+  EXPECT_EQ(RunExperiment("--loop-gap 0"), 2);
+}
+
+// 30 poses along the x axis; landmark 100 is seen from pose 0 and again from pose 25, every other landmark
+// from two neighbouring poses only: with --loop-gap 20 the first large loop closes at step 25, with 30
+// there is none.
+std::string LineWorld() {
+  const std::string path = Temp("line.g2o");
+  std::ofstream f(path);
+  for (int i = 0; i < 30; ++i) f << "VERTEX_SE2 " << i << " " << i << " 0 0\n";
+  f << "VERTEX_XY 100 0 1\n";
+  for (int j = 1; j < 30; ++j) f << "VERTEX_XY " << 100 + j << " " << j << " -1\n";
+  for (int i = 1; i < 30; ++i) f << "EDGE_SE2 " << i - 1 << " " << i << " 1 0 0 100 0 0 100 0 400\n";
+  auto observe = [&f](int pose, int landmark, double dx, double dy) {
+    f << "EDGE_SE2_XY " << pose << " " << landmark << " " << dx << " " << dy << " 400 0 400\n";
+  };
+  observe(0, 100, 0, 1);
+  observe(25, 100, -25, 1);
+  for (int j = 1; j < 30; ++j) {
+    observe(j - 1, 100 + j, 1, -1);
+    observe(j, 100 + j, 0, -1);
+  }
+  return path;
+}
+
+TEST(TreemapBuildingCostGrowth, FitsTheStepsBeforeTheFirstLargeLoop) {
+  const std::string world = LineWorld(), out = Temp("line");
+  const std::string common = "--in " + world +
+                             " --variants default --repetitions 0 --no-optimum --no-cost-fit " +
+                             "--relinearize 0 --out " + out + " --loop-gap ";
+  std::filesystem::remove_all(out);
+  ASSERT_EQ(RunExperiment(common + "20"), 0);
+  nlohmann::json r = nlohmann::json::parse(std::ifstream(out + "/default.json"));
+  const nlohmann::json& before = r["worst_case_cost_growth"]["before_first_loop"];
+  ASSERT_TRUE(before.is_object());
+  EXPECT_EQ(before["first_loop_step"], 25);
+  EXPECT_EQ(before["steps_fitted"], 15);  // steps 10 .. 24
+  EXPECT_GE(before["log_fit"]["r2"].get<double>(), 0.0);
+  EXPECT_LE(before["log_fit"]["r2"].get<double>(), 1.0 + 1e-12);
+  EXPECT_GT(before["k_before_first_loop"].get<int>(), 0);
+  EXPECT_EQ(before["k_final"], r["series"]["largest_node"].back());
+
+  ASSERT_EQ(RunExperiment(common + "30"), 0);
+  r = nlohmann::json::parse(std::ifstream(out + "/default.json"));
+  EXPECT_TRUE(r["worst_case_cost_growth"]["before_first_loop"].is_null());
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <unordered_map>
 
 #include "loopbench/ceres/ground_truth.h"
 #include "loopbench/ceres/linear_solve.h"
@@ -198,16 +199,43 @@ json SeriesJson(const std::vector<Slam2DStepRecord>& trace, const std::vector<St
   return s;
 }
 
-json LogGrowthJson(const std::vector<Slam2DStepRecord>& trace) {
+int FirstLoopClosure(const std::vector<Slam2DStep>& steps, int gap) {
+  std::unordered_map<int, int> last_seen;  // landmark -> last step observing it
+  for (size_t k = 0; k < steps.size(); ++k) {
+    const int step = static_cast<int>(k);
+    for (const Slam2DObservation& o : steps[k].observations) {
+      const auto [it, inserted] = last_seen.try_emplace(o.landmark, step);
+      if (!inserted && step - it->second > gap) return step;
+      it->second = step;
+    }
+  }
+  return -1;
+}
+
+namespace {
+
+// The fits of the cost over steps [10, end): a + b ln(step), and a straight line for contrast.
+json CostFits(const std::vector<Slam2DStepRecord>& trace, int end) {
   // From step 10 on: the first few steps are a handful of leaves, where the tree has no shape yet.
   std::vector<double> log_step, step, cost;
   for (const Slam2DStepRecord& r : trace) {
-    if (r.step < 10) continue;
+    if (r.step < 10 || r.step >= end) continue;
     log_step.push_back(std::log(static_cast<double>(r.step)));
     step.push_back(r.step);
     cost.push_back(1e6 * r.worst_case_cost);
   }
+  if (cost.size() < 3) return nullptr;
   const LineFit log_fit = FitLine(log_step, cost), linear_fit = FitLine(step, cost);
+  return {{"steps_fitted", cost.size()},
+          {"log_fit", {{"a_us", log_fit.a}, {"b_us", log_fit.b}, {"r2", log_fit.r2}}},
+          {"linear_fit_for_contrast",
+           {{"a_us", linear_fit.a}, {"b_us_per_step", linear_fit.b}, {"r2", linear_fit.r2}}}};
+}
+
+}  // namespace
+
+json LogGrowthJson(const std::vector<Slam2DStepRecord>& trace, int first_loop_step) {
+  json all = CostFits(trace, std::numeric_limits<int>::max());
   std::vector<double> running(trace.size());
   double max = 0;
   for (size_t k = 0; k < trace.size(); ++k) running[k] = max = std::max(max, trace[k].worst_case_cost);
@@ -217,30 +245,53 @@ json LogGrowthJson(const std::vector<Slam2DStepRecord>& trace) {
   json bins = json::array();
   for (double lo = 10; lo < static_cast<double>(trace.size()); lo *= std::sqrt(10.0)) {
     const double hi = lo * std::sqrt(10.0);
-    std::vector<double> in_bin;
-    for (const Slam2DStepRecord& r : trace)
-      if (r.step >= lo && r.step < hi) in_bin.push_back(1e6 * r.worst_case_cost);
+    std::vector<double> in_bin, k_in_bin;
+    for (const Slam2DStepRecord& r : trace) {
+      if (r.step < lo || r.step >= hi) continue;
+      in_bin.push_back(1e6 * r.worst_case_cost);
+      k_in_bin.push_back(r.largest_node);
+    }
     if (in_bin.empty()) continue;
     const double max_in_bin = *std::max_element(in_bin.begin(), in_bin.end());
     bins.push_back({{"from_step", std::ceil(lo)},
                     {"to_step", std::ceil(std::min(hi, static_cast<double>(trace.size())))},
                     {"median_us", Median(in_bin)},
-                    {"max_us", max_in_bin}});
+                    {"max_us", max_in_bin},
+                    {"k_median", Median(k_in_bin)}});
   }
-  return {{"by_half_decade_of_steps", bins},
-          {"model", "worst_case_cost_us ~ a + b ln(step), steps >= 10"},
-          {"log_fit", {{"a_us", log_fit.a}, {"b_us", log_fit.b}, {"r2", log_fit.r2}}},
-          {"linear_fit_for_contrast",
-           {{"a_us", linear_fit.a}, {"b_us_per_step", linear_fit.b}, {"r2", linear_fit.r2}}},
-          {"late_step", late},
-          {"worst_us_at_330", 1e6 * At(trace, 330).worst_case_cost},
-          {"worst_us_at_late_step", 1e6 * At(trace, late).worst_case_cost},
-          {"ratio_late_over_330", At(trace, late).worst_case_cost / At(trace, 330).worst_case_cost},
-          {"running_max_ratio_late_over_330", running[late] / running[std::min<size_t>(330, late)]},
-          {"log_ratio_for_reference", std::log(static_cast<double>(late)) / std::log(330.0)},
-          {"note",
-           "steps grow 10x from 330 to 3300: a linear cost would grow about 10x, a logarithmic one by "
-           "about ln 3300 / ln 330 = 1.4 (less with a constant term)"}};
+  json before = nullptr;
+  if (first_loop_step > 0 && static_cast<size_t>(first_loop_step) < trace.size()) {
+    const Slam2DStepRecord& at = At(trace, static_cast<size_t>(first_loop_step - 1));
+    before = CostFits(trace, first_loop_step);
+    if (!before.is_null()) {
+      before["first_loop_step"] = first_loop_step;
+      before["worst_us_before_first_loop"] = 1e6 * at.worst_case_cost;
+      before["k_before_first_loop"] = at.largest_node;
+      before["k_final"] = trace.back().largest_node;
+      before["worst_us_final"] = 1e6 * trace.back().worst_case_cost;
+      before["note"] =
+          "fits over steps 10 .. first_loop_step - 1, before any landmark is seen again after loop_gap "
+          "steps: the map has no large loop yet. Closing one needs separators that cut it twice, so k "
+          "rises after it and the cost with about k^3 (treemap.md 1.6: O(k^3 log n))";
+    }
+  }
+  json out = {{"by_half_decade_of_steps", bins},
+              {"model", "worst_case_cost_us ~ a + b ln(step), steps >= 10"},
+              {"late_step", late},
+              {"worst_us_at_330", 1e6 * At(trace, 330).worst_case_cost},
+              {"worst_us_at_late_step", 1e6 * At(trace, late).worst_case_cost},
+              {"ratio_late_over_330", At(trace, late).worst_case_cost / At(trace, 330).worst_case_cost},
+              {"running_max_ratio_late_over_330", running[late] / running[std::min<size_t>(330, late)]},
+              {"log_ratio_for_reference", std::log(static_cast<double>(late)) / std::log(330.0)},
+              {"before_first_loop", before},
+              {"note",
+               "steps grow 10x from 330 to 3300: a linear cost would grow about 10x, a logarithmic one by "
+               "about ln 3300 / ln 330 = 1.4 (less with a constant term)"}};
+  if (!all.is_null()) {
+    out["log_fit"] = all["log_fit"];
+    out["linear_fit_for_contrast"] = all["linear_fit_for_contrast"];
+  }
+  return out;
 }
 
 json LapGrowthJson(const std::vector<Slam2DStepRecord>& trace, int laps) {

@@ -56,9 +56,15 @@ struct StepExtra {
 nlohmann::json SeriesJson(const std::vector<Slam2DStepRecord>& trace, const std::vector<StepExtra>& extra,
                           int every);
 
+// The first step (index into `steps`) that observes a landmark last observed more than `gap` steps before:
+// where the first large loop closes. -1 when none does.
+int FirstLoopClosure(const std::vector<Slam2DStep>& steps, int gap);
+
 // worst_case_cost against log(step): the fit, the linear fit for contrast, and ratios at steps 330 and
-// 3300 (or the last step) of the cost and of its running maximum.
-nlohmann::json LogGrowthJson(const std::vector<Slam2DStepRecord>& trace);
+// 3300 (or the last step) of the cost and of its running maximum; the same fits over the steps before
+// `first_loop_step` (FirstLoopClosure; -1: none), where the map has no large loop yet, and the largest node
+// (k) there against the end. Per half-decade of steps: the cost's median and max and k's median.
+nlohmann::json LogGrowthJson(const std::vector<Slam2DStepRecord>& trace, int first_loop_step);
 
 // With the tour driven `laps` times (BuildingOptions::laps, equal laps of steps): per lap the worst-case
 // cost (median, max), the tree's height, k and leaves; and over the laps after the first (the map is

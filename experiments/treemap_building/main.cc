@@ -37,6 +37,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--series-every", o.series_every, "Keep every N-th step in the JSON series")
       ->capture_default_str();
+  app.add_option("--loop-gap", o.loop_gap,
+                 "Steps a landmark goes unseen before seeing it again closes a large loop")
+      ->capture_default_str();
   app.add_option("--variants", o.variants, "Variants to run: exact, default, sparsified")
       ->delimiter(',')
       ->capture_default_str();

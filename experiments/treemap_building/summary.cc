@@ -52,6 +52,7 @@ std::string SummaryMarkdown(const json& building, const std::vector<json>& varia
     const char* pointer;
     const char* format;
     double scale;
+    const char* contrast = nullptr;  // shown in brackets after the value, same format
   };
   const Row rows[] = {
       {"k: largest node (max over steps)", "/tree/k_largest_node_max_over_steps", "%.0f", 1},
@@ -73,9 +74,18 @@ std::string SummaryMarkdown(const json& building, const std::vector<json>& varia
       {"modelled worst-case cost, final (us)", "/tree/final/worst_case_cost", "%.1f", 1e6},
       {"  same at step 3300 (us)", "/worst_case_cost_growth/worst_us_at_late_step", "%.1f", 1},
       {"worst-case cost fit b in a + b ln(step) (us)", "/worst_case_cost_growth/log_fit/b_us", "%.2f", 1},
-      {"  R^2 of that fit (linear fit's R^2)", "/worst_case_cost_growth/log_fit/r2", "%.3f", 1},
+      {"  R^2 of that fit (linear fit's R^2)", "/worst_case_cost_growth/log_fit/r2", "%.3f", 1,
+       "/worst_case_cost_growth/linear_fit_for_contrast/r2"},
       {"worst-case cost ratio step 3300 / step 330", "/worst_case_cost_growth/ratio_late_over_330", "%.2f",
        1},
+      {"first large loop closes at step (--loop-gap)",
+       "/worst_case_cost_growth/before_first_loop/first_loop_step", "%.0f", 1},
+      {"  before it: R^2 of a + b ln(step) (linear fit's R^2)",
+       "/worst_case_cost_growth/before_first_loop/log_fit/r2", "%.3f", 1,
+       "/worst_case_cost_growth/before_first_loop/linear_fit_for_contrast/r2"},
+      {"  before it: b (us)", "/worst_case_cost_growth/before_first_loop/log_fit/b_us", "%.2f", 1},
+      {"  k just before it (k at the end)", "/worst_case_cost_growth/before_first_loop/k_before_first_loop",
+       "%.0f", 1, "/worst_case_cost_growth/before_first_loop/k_final"},
       {"max abs difference to Ceres on the same leaves, landmarks (m)",
        "/accuracy/linear_check/max_abs_landmark_m", "%.2e", 1},
       {"  same, kept poses (m)", "/accuracy/linear_check/max_abs_kept_pose_m", "%.2e", 1},
@@ -100,8 +110,7 @@ std::string SummaryMarkdown(const json& building, const std::vector<json>& varia
       json value = Get(v, row.pointer);
       if (value.is_number() && row.scale != 1) value = value.get<double>() * row.scale;
       std::string cell = Number(value, row.format);
-      if (std::string(row.label).rfind("  R^2", 0) == 0)
-        cell += " (" + Number(Get(v, "/worst_case_cost_growth/linear_fit_for_contrast/r2"), "%.3f") + ")";
+      if (row.contrast != nullptr) cell += " (" + Number(Get(v, row.contrast), row.format) + ")";
       md << " " << cell << " |";
     }
     md << "\n";

@@ -136,6 +136,7 @@ bool Options::IsValid(std::string* error) const {
   if (repetitions < 0) return fail("repetitions must be >= 0");
   if (exact_relinearizations < 0) return fail("exact_relinearizations must be >= 0");
   if (series_every < 1) return fail("series_every must be >= 1");
+  if (loop_gap < 1) return fail("loop_gap must be >= 1");
   BuildingOptions building;  // the generator owns the range of laps
   building.laps = laps;
   if (!building.IsValid(error)) return false;
@@ -162,6 +163,7 @@ json ToJson(const Options& o) {
           {"repetitions", o.repetitions},
           {"exact_relinearizations", o.exact_relinearizations},
           {"series_every", o.series_every},
+          {"loop_gap", o.loop_gap},
           {"nonlinear_optimum", o.nonlinear_optimum},
           {"fit_cost_model", o.fit_cost_model},
           {"write_maps", o.write_maps},

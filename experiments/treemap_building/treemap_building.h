@@ -36,7 +36,10 @@ struct Options {
   int repetitions = 3;
   // Gauss-Newton passes after the exact variant's run (reported apart from the incremental map).
   int exact_relinearizations = 2;
-  int series_every = 1;           // keep every N-th step in the JSON series (and the last)
+  int series_every = 1;  // keep every N-th step in the JSON series (and the last)
+  // A landmark observed again after more than this many steps closes a large loop (the cost fits before
+  // the first one; the building's rooms are revisited within about 150 steps, its big loops after 900+).
+  int loop_gap = 300;
   bool nonlinear_optimum = true;  // Ceres' optimum from every start (off: the comparisons are skipped)
   bool fit_cost_model = true;     // time this machine's QRs and fit the cost model (recorded, not used)
   bool write_maps = false;        // also write each variant's final estimate as <variant>.g2o
