@@ -86,6 +86,26 @@ class Charts(unittest.TestCase):
         self.assertEqual(r.returncode, 0, r.stderr)
         self.assertEqual(png_size(out), (1200, 600))  # the default 8 x 4 in
 
+    def test_optional_line_is_left_out_when_its_value_is_null(self):
+        self.write("run.json", {"t": [1, 2, 3], "event": {"at": None}, "other": {"at": 1}})
+        chart = {"series": [{"file": "run.json", "y": "t"}], "size": [4, 2]}
+
+        def draw(vlines, name):  # one spec path, so that the PNGs' provenance text is the same
+            spec = self.write("spec.json", {**chart, "vlines": vlines})
+            out = os.path.join(self.dir, name)
+            return run("chart.py", spec, out, "--data", self.dir), out
+
+        results = [draw(v, n) for v, n in (([{"file": "run.json", "x": "event.at", "optional": True}], "a.png"),
+                                              ([], "b.png"),
+                                              ([{"file": "run.json", "x": "other.at", "optional": True}], "c.png"))]
+        for r, _ in results:
+            self.assertEqual(r.returncode, 0, r.stderr)
+        (_, a), (_, b), (_, c) = results
+        self.assertEqual(read(a), read(b))
+        self.assertNotEqual(read(c), read(b))
+        r, _ = draw([{"file": "run.json", "x": "missing.at"}], "d.png")
+        self.assertEqual(r.returncode, lbcharts.EXIT_BAD_INPUT)
+
     def test_missing_data_is_bad_input(self):
         spec = self.write("spec.json", {"series": [{"file": "nowhere.json", "y": "a"}]})
         r = run("chart.py", spec, os.path.join(self.dir, "x.png"), "--data", self.dir)

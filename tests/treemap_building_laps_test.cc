@@ -5,11 +5,14 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace loopbench {
 namespace {
@@ -64,8 +67,8 @@ TEST(TreemapBuildingLaps, RejectsBadLaps) {
 }
 
 // 30 poses along the x axis; landmark 100 is seen from pose 0 and again from pose 25, every other landmark
-// from two neighbouring poses only: with --loop-gap 20 the first large loop closes at step 25, with 30
-// there is none.
+// from two neighbouring poses only: the first large loop closes at step 25 when --loop-gap is below 25
+// (a gap of 25 steps), and there is none from 25 on.
 std::string LineWorld() {
   const std::string path = Temp("line.g2o");
   std::ofstream f(path);
@@ -85,24 +88,51 @@ std::string LineWorld() {
   return path;
 }
 
+// Least squares y ~ a + b x: {b, R^2}.
+std::pair<double, double> Fit(const std::vector<double>& x, const std::vector<double>& y) {
+  const double n = static_cast<double>(x.size());
+  double mx = 0, my = 0;
+  for (size_t i = 0; i < x.size(); ++i) mx += x[i] / n, my += y[i] / n;
+  double sxy = 0, sxx = 0, syy = 0;
+  for (size_t i = 0; i < x.size(); ++i)
+    sxy += (x[i] - mx) * (y[i] - my), sxx += (x[i] - mx) * (x[i] - mx), syy += (y[i] - my) * (y[i] - my);
+  return {sxy / sxx, sxy * sxy / (sxx * syy)};
+}
+
 TEST(TreemapBuildingCostGrowth, FitsTheStepsBeforeTheFirstLargeLoop) {
   const std::string world = LineWorld(), out = Temp("line");
   const std::string common = "--in " + world +
                              " --variants default --repetitions 0 --no-optimum --no-cost-fit " +
                              "--relinearize 0 --out " + out + " --loop-gap ";
   std::filesystem::remove_all(out);
-  ASSERT_EQ(RunExperiment(common + "20"), 0);
+  ASSERT_EQ(RunExperiment(common + "24"), 0);
   nlohmann::json r = nlohmann::json::parse(std::ifstream(out + "/default.json"));
   const nlohmann::json& before = r["worst_case_cost_growth"]["before_first_loop"];
   ASSERT_TRUE(before.is_object());
   EXPECT_EQ(before["first_loop_step"], 25);
   EXPECT_EQ(before["steps_fitted"], 15);  // steps 10 .. 24
-  EXPECT_GE(before["log_fit"]["r2"].get<double>(), 0.0);
-  EXPECT_LE(before["log_fit"]["r2"].get<double>(), 1.0 + 1e-12);
-  EXPECT_GT(before["k_before_first_loop"].get<int>(), 0);
-  EXPECT_EQ(before["k_final"], r["series"]["largest_node"].back());
+  // Against the series (every step, costs rounded to 1e-3 us): the values at step 24, and the fits
+  // recomputed over steps 10 .. 24 (the rounding moves them by about 1e-4 relative).
+  const nlohmann::json& series = r["series"];
+  ASSERT_EQ(series["step"][24], 24);
+  EXPECT_NEAR(before["worst_us_before_first_loop"].get<double>(), series["worst_case_cost_us"][24], 5e-4);
+  EXPECT_EQ(before["k_before_first_loop"], series["largest_node"][24]);
+  EXPECT_EQ(before["k_final"], series["largest_node"].back());
+  std::vector<double> log_step, step, cost;
+  for (int k = 10; k < 25; ++k) {
+    log_step.push_back(std::log(static_cast<double>(k)));
+    step.push_back(k);
+    cost.push_back(series["worst_case_cost_us"][k]);
+  }
+  const auto [log_b, log_r2] = Fit(log_step, cost);
+  const auto [linear_b, linear_r2] = Fit(step, cost);
+  EXPECT_NEAR(before["log_fit"]["b_us"].get<double>(), log_b, 1e-3 * std::abs(log_b));
+  EXPECT_NEAR(before["log_fit"]["r2"].get<double>(), log_r2, 1e-3);
+  EXPECT_NEAR(before["linear_fit_for_contrast"]["b_us_per_step"].get<double>(), linear_b,
+              1e-3 * std::abs(linear_b));
+  EXPECT_NEAR(before["linear_fit_for_contrast"]["r2"].get<double>(), linear_r2, 1e-3);
 
-  ASSERT_EQ(RunExperiment(common + "30"), 0);
+  ASSERT_EQ(RunExperiment(common + "25"), 0);  // a gap of exactly 25 steps does not close a loop
   r = nlohmann::json::parse(std::ifstream(out + "/default.json"));
   EXPECT_TRUE(r["worst_case_cost_growth"]["before_first_loop"].is_null());
 }

@@ -217,19 +217,23 @@ namespace {
 // The fits of the cost over steps [10, end): a + b ln(step), and a straight line for contrast.
 json CostFits(const std::vector<Slam2DStepRecord>& trace, int end) {
   // From step 10 on: the first few steps are a handful of leaves, where the tree has no shape yet.
-  std::vector<double> log_step, step, cost;
+  std::vector<double> log_step, step, cost, log_cost;
   for (const Slam2DStepRecord& r : trace) {
-    if (r.step < 10 || r.step >= end) continue;
+    if (r.step < 10 || r.step >= end || !(r.worst_case_cost > 0)) continue;
     log_step.push_back(std::log(static_cast<double>(r.step)));
     step.push_back(r.step);
     cost.push_back(1e6 * r.worst_case_cost);
+    log_cost.push_back(std::log(cost.back()));
   }
   if (cost.size() < 3) return nullptr;
   const LineFit log_fit = FitLine(log_step, cost), linear_fit = FitLine(step, cost);
+  const LineFit power_fit = FitLine(log_step, log_cost);
   return {{"steps_fitted", cost.size()},
           {"log_fit", {{"a_us", log_fit.a}, {"b_us", log_fit.b}, {"r2", log_fit.r2}}},
           {"linear_fit_for_contrast",
-           {{"a_us", linear_fit.a}, {"b_us_per_step", linear_fit.b}, {"r2", linear_fit.r2}}}};
+           {{"a_us", linear_fit.a}, {"b_us_per_step", linear_fit.b}, {"r2", linear_fit.r2}}},
+          {"power_fit_for_contrast",
+           {{"a_us", std::exp(power_fit.a)}, {"exponent", power_fit.b}, {"r2_of_logs", power_fit.r2}}}};
 }
 
 }  // namespace
@@ -262,18 +266,21 @@ json LogGrowthJson(const std::vector<Slam2DStepRecord>& trace, int first_loop_st
   json before = nullptr;
   if (first_loop_step > 0 && static_cast<size_t>(first_loop_step) < trace.size()) {
     const Slam2DStepRecord& at = At(trace, static_cast<size_t>(first_loop_step - 1));
-    before = CostFits(trace, first_loop_step);
-    if (!before.is_null()) {
-      before["first_loop_step"] = first_loop_step;
-      before["worst_us_before_first_loop"] = 1e6 * at.worst_case_cost;
-      before["k_before_first_loop"] = at.largest_node;
-      before["k_final"] = trace.back().largest_node;
-      before["worst_us_final"] = 1e6 * trace.back().worst_case_cost;
-      before["note"] =
-          "fits over steps 10 .. first_loop_step - 1, before any landmark is seen again after loop_gap "
-          "steps: the map has no large loop yet. Closing one needs separators that cut it twice, so k "
-          "rises after it and the cost with about k^3 (treemap.md 1.6: O(k^3 log n))";
-    }
+    int k_max = 0;
+    for (size_t k = 0; k < static_cast<size_t>(first_loop_step); ++k)
+      k_max = std::max(k_max, trace[k].largest_node);
+    before = CostFits(trace, first_loop_step);  // null with fewer than 3 steps to fit
+    if (before.is_null()) before = json::object();
+    before["first_loop_step"] = first_loop_step;
+    before["worst_us_before_first_loop"] = 1e6 * at.worst_case_cost;
+    before["k_before_first_loop"] = at.largest_node;
+    before["k_max_before_first_loop"] = k_max;
+    before["k_final"] = trace.back().largest_node;
+    before["worst_us_final"] = 1e6 * trace.back().worst_case_cost;
+    before["note"] =
+        "fits over steps 10 .. first_loop_step - 1, before any landmark is seen again after loop_gap "
+        "steps: the map has no large loop yet. Closing one needs separators that cut it twice, so k "
+        "rises after it and the cost with about k^3 (treemap.md 1.6: O(k^3 log n))";
   }
   json out = {{"by_half_decade_of_steps", bins},
               {"model", "worst_case_cost_us ~ a + b ln(step), steps >= 10"},

@@ -13,7 +13,8 @@ directory):
      "series": [{"file": "treemap/building.json", "x": "steps[*].step", "y": "steps[*].seconds",
                  "label": "treemap", "engine": "treemap", "style": "line"}],
      "hlines": [{"y": 137.9, "label": "χ²*"}, {"file": "x.json", "y": "chi2_star", "label": "χ²*"}],
-     "vlines": [{"x": 1234, "label": "loop closed"}],
+     "vlines": [{"x": 1234, "label": "loop closed"},
+                {"file": "x.json", "x": "a.b", "label": "event", "optional": true}],
      "slopes": [{"slope": 1, "label": "O(n)"}, {"slope": 1.5, "label": "O(n^1.5)"}]}
 
 - "x" and "y" are paths into the JSON (lbcharts.select: dots, [*] for every element, [N] for one); without
@@ -21,6 +22,7 @@ directory):
 - "engine" picks the engine's colour (lbcharts.ENGINE_COLOURS); "colour" gives one directly.
 - "slopes" draws dashed reference lines y ~ x^slope through the first series' first point (log-log).
 - On a log axis, points that are not positive are left out.
+- An "optional" line read from a file is left out when its path is missing or null there.
 
 Exit status: 0 ok, 2 bad usage, 3 bad input (a data file or a path in it missing), 4 matplotlib missing.
 """
@@ -40,6 +42,15 @@ def values(spec_item, key, data_dir, what):
     except (KeyError, IndexError, TypeError, ValueError) as e:
         sys.stderr.write("error: %s: %s: %s\n" % (spec_item["file"], what, e))
         sys.exit(lbcharts.EXIT_BAD_INPUT)
+
+
+def has_value(spec_item, key, data_dir):
+    """Whether spec_item[key] selects a non-null value in its file (for "optional" lines)."""
+    data = lbcharts.load_json(os.path.join(data_dir, spec_item["file"]))
+    try:
+        return lbcharts.select(data, spec_item[key]) is not None
+    except (KeyError, IndexError, TypeError, ValueError):
+        return False
 
 
 def draw(ax, spec, data_dir):
@@ -69,6 +80,8 @@ def draw(ax, spec, data_dir):
         y = values(h, "y", data_dir, "hline") if "file" in h else h["y"]
         ax.axhline(y, color=h.get("colour", "black"), linestyle="--", linewidth=1, label=h.get("label"))
     for v in spec.get("vlines", []):
+        if v.get("optional") and "file" in v and not has_value(v, "x", data_dir):
+            continue
         x = values(v, "x", data_dir, "vline") if "file" in v else v["x"]
         ax.axvline(x, color=v.get("colour", "0.5"), linestyle=":", linewidth=1, label=v.get("label"))
     if first is not None and first[0] > 0:
