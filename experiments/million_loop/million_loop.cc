@@ -33,6 +33,10 @@ double CpuNow() {
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
+// Seconds as milliseconds, rounded to the microsecond (the block rows' precision; `per_ms` = 1e6: to the
+// nanosecond, for the modelled costs).
+double Ms(double seconds, double per_ms = 1e3) { return std::round(seconds * 1e3 * per_ms) / per_ms; }
+
 double WallNow() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
@@ -141,8 +145,10 @@ Result Run(const Options& o) {
   LevelFrames frames(o.frames, world, ProvenanceText(out["provenance"]));
 
   const bool tty = isatty(STDERR_FILENO) != 0;
-  json rows = json::array(), full_estimates = json::array(), walks = json::array(),
+  // One row per block, stored as columns (one array per quantity; a 4 x 100 run has about 18,000 rows).
+  json rows = json::object(), full_estimates = json::array(), walks = json::array(),
        events_json = json::array();
+  size_t row_count = 0;
   std::vector<int> last_seen;  // landmark -> last step it was observed
   std::vector<LoopEvent> events;
   Block block;
@@ -248,29 +254,32 @@ Result Run(const Options& o) {
     if ((t + 1) % o.memory_walk_every == 0) walk(t);
     if (block.steps == o.block) {
       const MillionStats& ws = world.stats();
-      rows.push_back({{"step", t},
-                      {"n", ws.landmarks},
-                      {"m", ws.observations},
-                      {"p", ws.poses},
-                      {"leaves", driver.treemap().leaf_count()},
-                      {"max_step_cpu_ms", 1e3 * block.max_cpu},
-                      {"max_step_at", block.max_step},
-                      {"mean_step_cpu_ms", 1e3 * block.sum_cpu / block.steps},
-                      {"max_step_wall_ms", 1e3 * block.max_wall},
-                      {"max_bookkeeping_ms", 1e3 * block.max_bookkeeping},
-                      {"max_update_ms", 1e3 * block.max_update},
-                      {"max_estimate_ms", 1e3 * block.max_estimate},
-                      {"mean_bookkeeping_ms", 1e3 * block.sum_bookkeeping / block.steps},
-                      {"mean_update_ms", 1e3 * block.sum_update / block.steps},
-                      {"mean_estimate_ms", 1e3 * block.sum_estimate / block.steps},
-                      {"worst_case_cost_ms", 1e3 * driver.treemap().WorstCaseCost()},
-                      {"peak_rss_mb", PeakRssMb()}});
+      const std::pair<const char*, json> row[] = {
+          {"step", t},
+          {"n", ws.landmarks},
+          {"m", ws.observations},
+          {"p", ws.poses},
+          {"leaves", driver.treemap().leaf_count()},
+          {"max_step_cpu_ms", Ms(block.max_cpu)},
+          {"max_step_at", block.max_step},
+          {"mean_step_cpu_ms", Ms(block.sum_cpu / block.steps)},
+          {"max_step_wall_ms", Ms(block.max_wall)},
+          {"max_bookkeeping_ms", Ms(block.max_bookkeeping)},
+          {"max_update_ms", Ms(block.max_update)},
+          {"max_estimate_ms", Ms(block.max_estimate)},
+          {"mean_bookkeeping_ms", Ms(block.sum_bookkeeping / block.steps)},
+          {"mean_update_ms", Ms(block.sum_update / block.steps)},
+          {"mean_estimate_ms", Ms(block.sum_estimate / block.steps)},
+          {"worst_case_cost_ms", Ms(driver.treemap().WorstCaseCost(), 1e6)},
+          {"peak_rss_mb", PeakRssMb()}};
+      for (const auto& [key, value] : row) rows[key].push_back(value);
+      ++row_count;
       block = Block{};
       if (o.checkpoint_seconds > 0 && WallNow() - last_checkpoint > o.checkpoint_seconds) {
         checkpoint(t);
         last_checkpoint = WallNow();
       }
-      if (tty && rows.size() % 50 == 0) {
+      if (tty && row_count % 50 == 0) {
         std::cerr << "\rmillion_loop: step " << t << ", n " << ws.landmarks << ", "
                   << static_cast<int>(WallNow() - t_start) << " s    " << std::flush;
       }

@@ -7,7 +7,8 @@
 //
 // Writes under out_dir:
 //   million_loop.json  provenance, options, world counts beside the original's, one row per `block` steps
-//                      (slowest step and its parts, the parts' means, worst-case cost, n, m, p, peak RSS),
+//                      as columns ("blocks": {"step": [...], ...}; times in ms to the microsecond: slowest
+//                      step and its parts, the parts' means, worst-case cost, n, m, p, leaves, peak RSS),
 //                      the full estimates at waypoints, engine memory walks, the loop-closure events (the
 //                      final one named with its time), totals, and (ceres_check) the comparison with Ceres.
 //   million_loop.partial.json  the same, so far, every checkpoint_seconds during the run ("partial": true).

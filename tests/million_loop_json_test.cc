@@ -1,0 +1,48 @@
+// experiments/million_loop's JSON on one story: the block rows as columns of equal length, one row per
+// --block steps, and the totals they must agree with.
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace loopbench {
+namespace {
+
+TEST(MillionLoopJson, WritesOneColumnEntryPerBlock) {
+  const std::string out = ::testing::TempDir() + "/million_loop_json_test";
+  std::filesystem::remove_all(out);
+  const std::string command = std::string(LOOPBENCH_MILLION_LOOP) +
+                              " --towers 1 --stories 1 --block 1000 --memory-walk-every 100000 --out " + out +
+                              " >" + out + ".stdout 2>" + out + ".stderr";
+  const int status = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << command;
+  const nlohmann::json r = nlohmann::json::parse(std::ifstream(out + "/million_loop.json"));
+  const int steps = r["totals"]["steps"];
+  const nlohmann::json& blocks = r["blocks"];
+  ASSERT_TRUE(blocks.is_object());
+  const size_t rows = static_cast<size_t>(steps / 1000);
+  ASSERT_GE(rows, 2u);
+  for (const auto& [key, column] : blocks.items()) EXPECT_EQ(column.size(), rows) << key;
+  for (size_t i = 0; i < rows; ++i) {
+    EXPECT_EQ(blocks["step"][i], 1000 * static_cast<int>(i) + 999);
+    EXPECT_GE(blocks["max_step_cpu_ms"][i].get<double>(), blocks["mean_step_cpu_ms"][i].get<double>());
+    EXPECT_GT(blocks["worst_case_cost_ms"][i].get<double>(), 0.0);
+    if (i > 0) {
+      EXPECT_GE(blocks["n"][i].get<int>(), blocks["n"][i - 1].get<int>());
+    }
+  }
+  EXPECT_LE(blocks["n"][rows - 1].get<int>(), r["world"]["n"].get<int>());
+  // The slowest block maximum is the run's slowest step unless that step fell in the unfinished block.
+  double slowest = 0;
+  for (const auto& v : blocks["max_step_cpu_ms"]) slowest = std::max(slowest, v.get<double>());
+  EXPECT_LE(slowest, r["totals"]["slowest_step_cpu_ms"].get<double>() + 1e-3);
+}
+
+}  // namespace
+}  // namespace loopbench
