@@ -214,7 +214,8 @@ int FirstLoopClosure(const std::vector<Slam2DStep>& steps, int gap) {
 
 namespace {
 
-// The fits of the cost over steps [10, end): a + b ln(step), and a straight line for contrast.
+// The fits of the cost over steps [10, end): a + b ln(step), and a straight line and a power law (a fit of
+// the logs) for contrast. Null with fewer than 3 steps.
 json CostFits(const std::vector<Slam2DStepRecord>& trace, int end) {
   // From step 10 on: the first few steps are a handful of leaves, where the tree has no shape yet.
   std::vector<double> log_step, step, cost, log_cost;
@@ -269,7 +270,7 @@ json LogGrowthJson(const std::vector<Slam2DStepRecord>& trace, int first_loop_st
     int k_max = 0;
     for (size_t k = 0; k < static_cast<size_t>(first_loop_step); ++k)
       k_max = std::max(k_max, trace[k].largest_node);
-    before = CostFits(trace, first_loop_step);  // null with fewer than 3 steps to fit
+    before = CostFits(trace, first_loop_step);
     if (before.is_null()) before = json::object();
     before["first_loop_step"] = first_loop_step;
     before["worst_us_before_first_loop"] = 1e6 * at.worst_case_cost;
