@@ -181,6 +181,36 @@ TEST(Building, LapsDriveTheSameTourAgain) {
   EXPECT_EQ(two.problem.poses.size(), two.true_poses.size());
 }
 
+// Path length (m along the true poses) at which the robot is first inside a room; -1 if never.
+double PathToFirstRoom(const BuildingWorld& world) {
+  double length = 0;
+  for (size_t j = 0; j < world.true_poses.size(); ++j) {
+    if (j > 0) length += (world.true_poses[j].translation() - world.true_poses[j - 1].translation()).norm();
+    const Vector2 t = world.true_poses[j].translation();
+    for (const BuildingRoom& r : world.plan.rooms) {
+      if ((t.array() > r.bounds.min.array()).all() && (t.array() < r.bounds.max.array()).all()) return length;
+    }
+  }
+  return -1;
+}
+
+TEST(Building, CorridorsFirstDrivesTheWholeCorridorTourBeforeAnyRoom) {
+  const BuildingWorld& plain = DefaultWorld();
+  BuildingOptions o;
+  o.corridors_first = true;
+  const BuildingWorld first = GenerateBuilding(o);
+  double tour = 0;  // the corridor tour's length, before its corners are rounded
+  for (size_t e = 0; e + 1 < first.plan.tour.size(); ++e)
+    tour += (first.plan.tour[e + 1] - first.plan.tour[e]).norm();
+  EXPECT_EQ(first.stats.rooms_visited, plain.stats.rooms_visited);
+  EXPECT_NEAR(first.stats.path_length, plain.stats.path_length + tour,
+              0.01 * tour);  // the corners cut a little
+  EXPECT_GT(PathToFirstRoom(first), 0.98 * tour);
+  EXPECT_LT(PathToFirstRoom(plain), 0.1 * tour);
+  EXPECT_FALSE(first.problem.poses.empty());
+  EXPECT_EQ(first.problem.poses.size(), first.true_poses.size());
+}
+
 TEST(Building, InvalidOptionsThrow) {
   BuildingOptions o;
   o.step_length = 0;

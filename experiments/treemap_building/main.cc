@@ -20,6 +20,8 @@ int main(int argc, char** argv) {
   app.add_option("--laps", o.laps,
                  "Times the generated building's tour is driven (the map is complete after one)")
       ->capture_default_str();
+  app.add_flag("--corridors-first", o.corridors_first,
+               "Generated building: drive the corridors (closing the large loops) before visiting the rooms");
   app.add_option("--in", o.in, "Landmark file (g2o) instead of the generated building");
   app.add_option("--truth", o.truth, "Its ground truth (same vertices, true estimates)");
   app.add_option("--out", o.out_dir, "Output directory")->capture_default_str();

@@ -27,8 +27,10 @@ Input LoadInput(const Options& o) {
     BuildingOptions b;
     b.seed = o.seed;
     b.laps = o.laps;
+    b.corridors_first = o.corridors_first;
     BuildingWorld world = GenerateBuilding(b);
     in.name = "building_seed" + std::to_string(o.seed);
+    if (o.corridors_first) in.name += "_corridors_first";
     if (o.laps > 1) in.name += "_laps" + std::to_string(o.laps);
     in.problem = std::move(world.problem);
     in.true_poses = std::move(world.true_poses);
@@ -141,6 +143,8 @@ bool Options::IsValid(std::string* error) const {
   building.laps = laps;
   if (!building.IsValid(error)) return false;
   if (laps > 1 && !in.empty()) return fail("--laps is for the generated building, not --in");
+  if (corridors_first && !in.empty())
+    return fail("--corridors-first is for the generated building, not --in");
   if (out_dir.empty()) return fail("out_dir must be given");
   if (variants.empty()) return fail("no variant to run");
   for (const std::string& name : variants) {
@@ -154,6 +158,7 @@ bool Options::IsValid(std::string* error) const {
 json ToJson(const Options& o) {
   return {{"seed", o.seed},
           {"laps", o.laps},
+          {"corridors_first", o.corridors_first},
           {"in", o.in},
           {"truth", o.truth},
           {"out_dir", o.out_dir},

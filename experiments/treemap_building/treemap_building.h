@@ -19,10 +19,11 @@
 namespace loopbench::treemap_building {
 
 struct Options {
-  std::uint64_t seed = 1;  // generated building (sim/building.h defaults)
-  int laps = 1;            // times the generated building's tour is driven (BuildingOptions::laps)
-  std::string in;          // or a landmark file (g2o), in pose id order...
-  std::string truth;       // ...with its ground truth (same vertices, true estimates); optional with --in
+  std::uint64_t seed = 1;        // generated building (sim/building.h defaults)
+  int laps = 1;                  // times the generated building's tour is driven (BuildingOptions::laps)
+  bool corridors_first = false;  // the generated building's corridors first (BuildingOptions)
+  std::string in;                // or a landmark file (g2o), in pose id order...
+  std::string truth;  // ...with its ground truth (same vertices, true estimates); optional with --in
   std::string out_dir = "results/treemap_building";
   int window = 3;                        // relinearised leaves (nrOfNonlinearLeaves)
   double sparsification_distance = 4.0;  // m of path behind the robot (sparsified variant)

@@ -25,9 +25,11 @@ using sim_internal::OdometryCovariance;
 using sim_internal::RoundCorners;
 using sim_internal::SamplePath;
 
-// The waypoints: the corridor tour with a visit of every room on the first pass along its corridor.
+// The waypoints: the corridor tour with a visit of every room on the first pass along its corridor
+// (corridors_first: after the corridor tour alone).
 std::vector<Vector2> Waypoints(const BuildingPlan& plan, const BuildingOptions& o, int* rooms_visited) {
   std::vector<Vector2> w{plan.tour.front()};
+  if (o.corridors_first) w.insert(w.end(), plan.tour.begin() + 1, plan.tour.end());
   std::vector<bool> visited(plan.rooms.size(), false);
   for (size_t e = 0; e + 1 < plan.tour.size(); ++e) {
     const Vector2 a = plan.tour[e], b = plan.tour[e + 1];
@@ -110,6 +112,7 @@ bool BuildingOptions::IsValid(std::string* error) const {
 nlohmann::json BuildingOptions::ToJson() const {
   return {{"seed", seed},
           {"step_length", step_length},
+          {"corridors_first", corridors_first},
           {"room_penetration", room_penetration},
           {"room_loop_side", room_loop_side},
           {"corner_radius", corner_radius},

@@ -22,7 +22,9 @@
 // drives the same tour (rooms included) again: lap l repeats lap 0's poses after l times the rigid motion
 // from the tour's first pose to its last (the tour is closed, so that motion is a few centimetres and a
 // whole number of turns). The map is complete after the first lap; later laps only add poses and
-// observations, which is how one sees what the step cost does when n stops growing and p does not.
+// observations, which is how one sees what the step cost does when n stops growing and p does not. With
+// corridors_first the robot first drives the tour without entering any room (all three loops close), then
+// the tour above: the rooms then add landmarks to a map whose loops are already closed.
 //
 // Sensor: the floor markers (circular fiducials) within sensor_range and +-sensor_fov/2 of the heading
 // whose line of sight crosses no wall (doors are gaps). Each observation is the marker's true position in
@@ -64,6 +66,9 @@ struct BuildingOptions {
   double room_loop_side = 1.0;    // m, side of the square driven in each room
   double corner_radius = 0.4;     // m, rounding of the path's corners
   int laps = 1;                   // times the tour is driven (1 to 20)
+  // Drive the corridor tour once without the rooms before the tour that visits them: the large loops then
+  // close early and the rooms add landmarks to a map whose loops are closed.
+  bool corridors_first = false;
   // Floor markers.
   double landmark_spacing = 1.6;  // m, grid spacing
   double landmark_jitter = 0.25;  // m, uniform +- jitter on each coordinate
