@@ -64,6 +64,7 @@ TEST(TreemapBuildingLaps, RejectsBadLaps) {
   EXPECT_EQ(RunExperiment("--laps 21"), 2);
   EXPECT_EQ(RunExperiment("--laps 2 --in some.g2o"), 2);
   EXPECT_EQ(RunExperiment("--loop-gap 0"), 2);
+  EXPECT_EQ(RunExperiment("--corridors-first --in some.g2o"), 2);
 }
 
 // 30 poses along the x axis; landmark 100 is seen from pose 0 and again from pose 25, every other landmark
