@@ -39,7 +39,8 @@ struct Options {
   int exact_relinearizations = 2;
   int series_every = 1;  // keep every N-th step in the JSON series (and the last)
   // A landmark observed again after more than this many steps closes a large loop (the cost fits before
-  // the first one; the building's rooms are revisited within about 150 steps, its big loops after 900+).
+  // the first one). On the default building every gap from 150 to 1,000 gives the same first loop (step
+  // 2,493); 100 already counts a room revisit (step 828).
   int loop_gap = 300;
   bool nonlinear_optimum = true;  // Ceres' optimum from every start (off: the comparisons are skipped)
   bool fit_cost_model = true;     // time this machine's QRs and fit the cost model (recorded, not used)
