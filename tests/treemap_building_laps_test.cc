@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -132,6 +133,29 @@ TEST(TreemapBuildingCostGrowth, FitsTheStepsBeforeTheFirstLargeLoop) {
   EXPECT_NEAR(before["linear_fit_for_contrast"]["b_us_per_step"].get<double>(), linear_b,
               1e-3 * std::abs(linear_b));
   EXPECT_NEAR(before["linear_fit_for_contrast"]["r2"].get<double>(), linear_r2, 1e-3);
+
+  // The half-decade bins' two factors of the cost. The worst path runs through some node at least as
+  // costly as the largest one's QR and has height + 1 nodes at most, so 1 <= path <= height + 1 at every
+  // step, and so for the medians. The first bin (steps 10 .. 29) recomputed from the series.
+  const nlohmann::json& model = r["driver_options"]["cost_model"];
+  auto c = [&model](double n) {
+    return model["c0"].get<double>() +
+           n * (model["c1"].get<double>() + n * (model["c2"].get<double>() + n * model["c3"].get<double>()));
+  };
+  std::vector<double> path;
+  for (int k = 10; k < 30; ++k) {
+    path.push_back(1e-6 * series["worst_case_cost_us"][k].get<double>() / c(series["largest_node"][k]));
+  }
+  std::sort(path.begin(), path.end());
+  const nlohmann::json& bins = r["worst_case_cost_growth"]["by_half_decade_of_steps"];
+  ASSERT_EQ(bins.size(), 1u);
+  EXPECT_EQ(bins[0]["from_step"], 10);
+  EXPECT_NEAR(bins[0]["path_in_units_of_c_k_median"].get<double>(), path[10],
+              1e-4);  // the upper middle, as Median() takes it
+  for (const auto& bin : bins) {
+    EXPECT_GE(bin["path_in_units_of_c_k_median"].get<double>(), 1.0);
+    EXPECT_LE(bin["path_in_units_of_c_k_median"].get<double>(), bin["height_median"].get<double>() + 1);
+  }
 
   ASSERT_EQ(RunExperiment(common + "25"), 0);  // a gap of exactly 25 steps does not close a loop
   r = nlohmann::json::parse(std::ifstream(out + "/default.json"));

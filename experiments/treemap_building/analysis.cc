@@ -239,22 +239,26 @@ json CostFits(const std::vector<Slam2DStepRecord>& trace, int end) {
 
 }  // namespace
 
-json LogGrowthJson(const std::vector<Slam2DStepRecord>& trace, int first_loop_step) {
+json LogGrowthJson(const std::vector<Slam2DStepRecord>& trace, int first_loop_step,
+                   const TreemapCostModel& model) {
   json all = CostFits(trace, std::numeric_limits<int>::max());
   std::vector<double> running(trace.size());
   double max = 0;
   for (size_t k = 0; k < trace.size(); ++k) running[k] = max = std::max(max, trace[k].worst_case_cost);
   const size_t late = std::min<size_t>(3300, trace.size() - 1);
   // Median and max of the cost over half-decades of steps: a logarithmic cost rises by a constant step
-  // from bin to bin, a linear one by a factor of about 3.
+  // from bin to bin, a linear one by a factor of about 3. The cost is at most height x c(k) (k: the
+  // largest node), so the bins also hold the two factors: the worst path in units of c(k), and the height.
   json bins = json::array();
   for (double lo = 10; lo < static_cast<double>(trace.size()); lo *= std::sqrt(10.0)) {
     const double hi = lo * std::sqrt(10.0);
-    std::vector<double> in_bin, k_in_bin;
+    std::vector<double> in_bin, k_in_bin, path_in_bin, height_in_bin;
     for (const Slam2DStepRecord& r : trace) {
       if (r.step < lo || r.step >= hi) continue;
       in_bin.push_back(1e6 * r.worst_case_cost);
       k_in_bin.push_back(r.largest_node);
+      path_in_bin.push_back(r.worst_case_cost / model(r.largest_node));
+      height_in_bin.push_back(r.height);
     }
     if (in_bin.empty()) continue;
     const double max_in_bin = *std::max_element(in_bin.begin(), in_bin.end());
@@ -262,7 +266,9 @@ json LogGrowthJson(const std::vector<Slam2DStepRecord>& trace, int first_loop_st
                     {"to_step", std::ceil(std::min(hi, static_cast<double>(trace.size())))},
                     {"median_us", Median(in_bin)},
                     {"max_us", max_in_bin},
-                    {"k_median", Median(k_in_bin)}});
+                    {"k_median", Median(k_in_bin)},
+                    {"path_in_units_of_c_k_median", Median(path_in_bin)},
+                    {"height_median", Median(height_in_bin)}});
   }
   json before = nullptr;
   if (first_loop_step > 0 && static_cast<size_t>(first_loop_step) < trace.size()) {

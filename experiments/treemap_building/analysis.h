@@ -9,6 +9,7 @@
 
 #include "loopbench/geometry/se2.h"
 #include "loopbench/model/problem2d.h"
+#include "loopbench/treemap/cost_model.h"
 #include "loopbench/treemap/slam2d_driver.h"
 
 namespace loopbench::treemap_building {
@@ -63,8 +64,10 @@ int FirstLoopClosure(const std::vector<Slam2DStep>& steps, int gap);
 // worst_case_cost against log(step): the fit, the linear fit for contrast, and ratios at steps 330 and
 // 3300 (or the last step) of the cost and of its running maximum; the same fits over the steps before
 // `first_loop_step` (FirstLoopClosure; -1: none), where the map has no large loop yet, and the largest node
-// (k) there against the end. Per half-decade of steps: the cost's median and max and k's median.
-nlohmann::json LogGrowthJson(const std::vector<Slam2DStepRecord>& trace, int first_loop_step);
+// (k) there against the end. Per half-decade of steps: the cost's median and max, and the medians of k,
+// of the worst path in units of model(k) (the cost over one QR of the largest node) and of the height.
+nlohmann::json LogGrowthJson(const std::vector<Slam2DStepRecord>& trace, int first_loop_step,
+                             const TreemapCostModel& model);
 
 // With the tour driven `laps` times (BuildingOptions::laps, equal laps of steps): per lap the worst-case
 // cost (median, max), the tree's height, k and leaves; and over the laps after the first (the map is

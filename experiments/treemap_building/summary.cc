@@ -137,6 +137,19 @@ std::string SummaryMarkdown(const json& building, const std::vector<json>& varia
        << Number(after["log_ratio_for_reference"], "%.2f") << ", steps ratio "
        << Number(after["steps_ratio"], "%.2f") << ").\n";
   }
+  for (const json& v : variants) {
+    const json& bins = Get(v, "/worst_case_cost_growth/by_half_decade_of_steps");
+    if (!bins.is_array() || bins.empty()) continue;
+    md << "\nWorst-case cost by half-decade of steps, " << v["variant"].get<std::string>()
+       << " (medians of the cost, of the worst path in units of c(k), of k and of the height):";
+    for (const json& b : bins) {
+      md << (&b == &bins.front() ? " " : "; ") << Number(b["from_step"], "%.0f") << "-"
+         << Number(b["to_step"], "%.0f") << ": " << Number(b["median_us"], "%.0f") << " us, "
+         << Number(b["path_in_units_of_c_k_median"], "%.2f") << " x c(k), k " << Number(b["k_median"], "%.0f")
+         << ", h " << Number(b["height_median"], "%.0f");
+    }
+    md << ".\n";
+  }
   md << "\nCeres' optimum (chi2* = " << Number(Get(building, "/chi2_star"), "%.4f")
      << ", best of four starts) against the truth: RMS landmark error "
      << Number(Get(building, "/ceres_optimum_vs_ground_truth/landmarks/rms_m"), "%.5f")

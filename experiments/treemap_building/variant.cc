@@ -250,7 +250,8 @@ VariantResult RunVariant(const VariantSpec& v, const Input& in, const std::vecto
   r["memory"]["note"] =
       "bytes: the backend's own count (matrices, lists, node records); RSS: the whole process "
       "(world, Ceres' optimum, earlier variants included)";
-  r["worst_case_cost_growth"] = LogGrowthJson(trace, FirstLoopClosure(steps, o.loop_gap));
+  r["worst_case_cost_growth"] =
+      LogGrowthJson(trace, FirstLoopClosure(steps, o.loop_gap), driver->options().backend.cost);
   if (o.laps > 1) r["worst_case_cost_by_lap"] = LapGrowthJson(trace, o.laps);
 
   // Accuracy of the incremental map (after the last step and a full estimate).
