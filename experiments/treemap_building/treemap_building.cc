@@ -13,6 +13,7 @@
 #include "loopbench/report/provenance.h"
 #include "loopbench/sim/building.h"
 #include "loopbench/treemap/cost_model.h"
+#include "loopbench/treemap/solve.h"
 #include "summary.h"
 #include "variant.h"
 
@@ -63,35 +64,6 @@ Input LoadInput(const Options& o) {
     }
   }
   return in;
-}
-
-// The robot's steps (as treemap/solve.h cuts them): pose of rank k in id order, its edges to earlier poses,
-// its observations. Driver ids are problem indices.
-std::vector<Slam2DStep> PlanSteps(const Problem2D& problem) {
-  const std::vector<int> order = problem.PosesById();
-  std::vector<int> rank(order.size());
-  for (size_t k = 0; k < order.size(); ++k) rank[static_cast<size_t>(order[k])] = static_cast<int>(k);
-  std::vector<Slam2DStep> steps(order.size());
-  for (size_t k = 0; k < order.size(); ++k) {
-    steps[k].pose = order[k];
-    steps[k].first_pose = problem.poses[static_cast<size_t>(order[k])].estimate;
-  }
-  for (const PoseEdge& e : problem.edges) {
-    steps[static_cast<size_t>(std::max(rank[e.from], rank[e.to]))].links.push_back(
-        {e.from, e.to, e.measurement, e.information});
-  }
-  for (const Observation& obs : problem.observations) {
-    steps[static_cast<size_t>(rank[obs.pose])].observations.push_back(
-        {obs.point, obs.measurement, obs.information});
-  }
-  for (size_t k = 1; k < steps.size(); ++k) {
-    if (steps[k].links.empty()) {
-      const PoseVertex& p = problem.poses[static_cast<size_t>(order[k])];
-      throw InputError(problem.source, p.line,
-                       "pose " + std::to_string(p.id) + " has no edge to an earlier pose");
-    }
-  }
-  return steps;
 }
 
 json CostModelJson() {
@@ -183,7 +155,7 @@ std::string Run(const Options& o) {
   const std::filesystem::path dir(o.out_dir);
   std::filesystem::create_directories(dir);
   Input in = LoadInput(o);
-  const std::vector<Slam2DStep> steps = PlanSteps(in.problem);
+  const std::vector<Slam2DStep> steps = RobotSteps(in.problem);
   const json provenance = CollectProvenance({in.path, in.seed, o.command_line});
   in.provenance = provenance;
 

@@ -90,6 +90,14 @@ void WriteBack(const Slam2DDriver& driver, int gauge, const SE2& gauge_input, Pr
 
 }  // namespace
 
+std::vector<Slam2DStep> RobotSteps(const Problem2D& problem) {
+  const StepPlan plan = PlanSteps(problem);
+  std::vector<Slam2DStep> steps;
+  steps.reserve(plan.order.size());
+  for (size_t k = 0; k < plan.order.size(); ++k) steps.push_back(MakeStep(problem, plan, k));
+  return steps;
+}
+
 bool TreemapSolveOptions::IsValid(std::string* error) const {
   if (!driver.IsValid(error)) return false;
   if (final_relinearizations < 0) {
