@@ -353,6 +353,36 @@ TEST(Slam2DDriver, SparsifiesOldPosesAndStaysExactOnItsLeaves) {
   EXPECT_LT(MaxDifference(driver.treemap().Estimate(), SolveDense(driver.Leaves()).estimate), 1e-9);
 }
 
+TEST(RobotSteps, PutsEachEdgeInItsNewerPosesStepAndEachObservationInItsPoses) {
+  // Ids out of file order (2 is written first) and an edge written newer-to-older: steps follow id order.
+  Problem2DBuilder b("steps.g2o");
+  b.AddPose(2, SE2(2, 0, 0), 1);
+  b.AddPose(0, SE2(0, 0, 0), 2);
+  b.AddPose(1, SE2(1, 0, 0), 3);
+  b.AddPoint(7, Vector2(1, 1), 4);
+  b.AddEdge(0, 1, SE2(1, 0, 0), Matrix3::Identity(), 5);
+  b.AddEdge(2, 1, SE2(-1, 0, 0), Matrix3::Identity(), 6);
+  b.AddEdge(0, 2, SE2(2, 0, 0), Matrix3::Identity(), 7);
+  b.AddObservation(1, 7, Vector2(0, 1), Matrix2::Identity(), 8);
+  b.AddObservation(0, 7, Vector2(1, 1), Matrix2::Identity(), 9);
+  const Problem2D problem = std::move(b).Build();
+  const std::vector<Slam2DStep> steps = RobotSteps(problem);
+  ASSERT_EQ(steps.size(), 3u);
+  const int index[3] = {1, 2, 0};  // problem index of ids 0, 1, 2
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(steps[k].pose, index[k]);
+  EXPECT_TRUE(steps[0].links.empty());
+  ASSERT_EQ(steps[0].observations.size(), 1u);
+  ASSERT_EQ(steps[1].links.size(), 1u);
+  EXPECT_EQ(steps[1].links[0].from, index[0]);
+  ASSERT_EQ(steps[1].observations.size(), 1u);
+  EXPECT_EQ(steps[1].observations[0].measurement, Vector2(0, 1));
+  ASSERT_EQ(steps[2].links.size(), 2u);  // 2 -> 1 and 0 -> 2, as written
+  EXPECT_EQ(steps[2].links[0].from, index[2]);
+  EXPECT_EQ(steps[2].links[1].to, index[2]);
+  EXPECT_TRUE(steps[2].observations.empty());
+  EXPECT_EQ(steps[2].first_pose.translation(), Vector2(2, 0));
+}
+
 TEST(SolveTreemap, RejectsPosesNotLinkedToAnEarlierOne) {
   Problem2DBuilder b("unordered.g2o");
   for (int k = 0; k < 3; ++k) b.AddPose(k, SE2(k, 0, 0), k + 1);
