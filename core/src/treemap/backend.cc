@@ -333,12 +333,11 @@ TreemapStats Treemap::stats() const {
     s.largest_node = std::max(s.largest_node, nodes_[n].stacked_variables);
     s.largest_passed = std::max(s.largest_passed, static_cast<int>(nodes_[n].passed.size()));
     const Node& node = nodes_[n];
-    s.memory_bytes +=
-        sizeof(Node) +
-        sizeof(double) * static_cast<std::size_t>(node.conditional.size() + node.marginal.size() +
-                                                  node.leaf.a.size() + node.leaf.b.size()) +
-        sizeof(int) * (node.leaf.variables.size() + node.eliminated.size()) +
-        sizeof(std::pair<int, int>) * node.passed.size();
+    s.memory_bytes += sizeof(Node) +
+                      sizeof(double) * (node.conditional.values.size() + node.marginal.values.size() +
+                                        static_cast<std::size_t>(node.leaf.a.size() + node.leaf.b.size())) +
+                      sizeof(int) * (node.leaf.variables.size() + node.eliminated.size()) +
+                      sizeof(std::pair<int, int>) * node.passed.size();
     if (nodes_[n].IsLeaf()) continue;
     for (int c : nodes_[n].child) stack.emplace_back(c, depth + 1);
   }

@@ -19,6 +19,16 @@ constexpr double kRankTolerance = 1e-12;
 
 }  // namespace
 
+void Treemap::PackedUpper::Assign(const Eigen::Ref<const Eigen::MatrixXd>& m) {
+  rows = static_cast<int>(m.rows());
+  cols = static_cast<int>(m.cols());
+  values.resize(Offset(rows));
+  for (int i = 0; i < rows; ++i) {
+    double* row = Row(i);
+    for (int j = i; j < cols; ++j) row[j] = m(i, j);
+  }
+}
+
 void Treemap::Update() {
   DirtyPostOrder(&Node::factor_valid, root_, &scratch_order_);
   for (int n : scratch_order_) Factorize(n);
@@ -48,16 +58,16 @@ void Treemap::Factorize(int node) {
   } else {
     const Node& c0 = nodes_[n.child[0]];
     const Node& c1 = nodes_[n.child[1]];
-    stacked.setZero(c0.marginal.rows() + c1.marginal.rows(), cols + 1);
+    stacked.setZero(c0.marginal.rows + c1.marginal.rows, cols + 1);
     Eigen::Index row = 0;
     for (const Node* c : {&c0, &c1}) {
-      const Eigen::Index rows = c->marginal.rows();
-      for (size_t j = 0; j < c->passed.size(); ++j) {
-        stacked.block(row, column[c->passed[j].first], rows, 1) =
-            c->marginal.col(static_cast<Eigen::Index>(j));
+      const PackedUpper& m = c->marginal;
+      const int cp = static_cast<int>(c->passed.size());  // m.cols == cp + 1
+      for (int i = 0; i < m.rows; ++i, ++row) {
+        const double* r = m.Row(i);
+        for (int j = i; j < cp; ++j) stacked(row, column[c->passed[j].first]) = r[j];
+        stacked(row, cols) = r[cp];
       }
-      stacked.block(row, cols, rows, 1) = c->marginal.col(c->marginal.cols() - 1);
-      row += rows;
     }
   }
   for (int v : n.eliminated) column[v] = -1;
@@ -69,53 +79,58 @@ void Treemap::Factorize(int node) {
     // In place: the factor overwrites the stack (no copy). Either cond_rows == ne, and the marginal block
     // starts on the diagonal, or the marginal is empty, so both parts are upper triangles of their own.
     const Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(stacked);
-    n.conditional = stacked.topRows(cond_rows).triangularView<Eigen::Upper>();
-    n.marginal = stacked.block(cond_rows, ne, kept - cond_rows, np + 1).triangularView<Eigen::Upper>();
+    n.conditional.Assign(stacked.topRows(cond_rows));
+    n.marginal.Assign(stacked.block(cond_rows, ne, kept - cond_rows, np + 1));
   } else {
-    n.conditional.setZero(0, cols + 1);
-    n.marginal.setZero(0, np + 1);
+    n.conditional.Assign(Eigen::MatrixXd(0, cols + 1));
+    n.marginal.Assign(Eigen::MatrixXd(0, np + 1));
   }
   n.factor_valid = true;
   ++qr_count_;
 }
 
 // treemap.md §1.5: x_e = R_ee^-1 (d_e - R_ep x_p), with x_p already set by the ancestors. `rhs` is the
-// caller's scratch (at least ne entries), so the walk over thousands of nodes allocates nothing.
+// caller's scratch (grown as needed), so the walk over thousands of nodes allocates nothing.
 void Treemap::BackSubstitute(int node, Eigen::VectorXd* x, std::vector<double>* rhs) const {
   const Node& n = nodes_[node];
   const int ne = static_cast<int>(n.eliminated.size());
   if (ne == 0) return;
   const int np = static_cast<int>(n.passed.size());
-  bool full_rank = n.conditional.rows() == ne;
+  const PackedUpper& c = n.conditional;
+  bool full_rank = c.rows == ne;
   for (int i = 0; full_rank && i < ne; ++i) {
-    full_rank = std::abs(n.conditional(i, i)) > kRankTolerance * n.scale;
+    full_rank = std::abs(c.Row(i)[i]) > kRankTolerance * n.scale;
   }
   if (!full_rank) {
     throw std::runtime_error("treemap: rank-deficient elimination at node " + std::to_string(node) +
                              " (variable " + std::to_string(n.eliminated.front()) + "...)");
   }
-  if (rhs->size() < static_cast<size_t>(ne)) rhs->resize(std::max<size_t>(ne, 2 * rhs->size()));
+  // rhs holds x_e, and behind it R_ee unpacked when ne > 8.
+  const size_t need = static_cast<size_t>(ne) * (ne > 8 ? ne + 1 : 1);
+  if (rhs->size() < need) rhs->resize(std::max(need, 2 * rhs->size()));
   // Plain loops: ne is mostly a handful, where Eigen's per-expression setup dominated (a fifth of a small
   // million-loop run). The operations and their order are Eigen's (axpy per column; for ne <= 8 one panel
-  // of its triangular solver), so the values are bit-identical; larger blocks go through Eigen.
+  // of its triangular solver), so the values are bit-identical; larger blocks are unpacked and go through
+  // Eigen.
   double* xe = rhs->data();
-  const double* c = n.conditional.data();
-  const Eigen::Index ld = n.conditional.rows();
-  for (int i = 0; i < ne; ++i) xe[i] = c[(ne + np) * ld + i];
+  for (int i = 0; i < ne; ++i) xe[i] = c.Row(i)[ne + np];
   for (int j = 0; j < np; ++j) {
     const double xj = (*x)[n.passed[j].first];
-    const double* col = c + (ne + j) * ld;
-    for (int i = 0; i < ne; ++i) xe[i] -= col[i] * xj;
+    for (int i = 0; i < ne; ++i) xe[i] -= c.Row(i)[ne + j] * xj;
   }
   if (ne <= 8) {
     for (int i = ne - 1; i >= 0; --i) {
       if (xe[i] == 0.0) continue;  // as Eigen
-      xe[i] /= c[i * ld + i];
-      for (int h = 0; h < i; ++h) xe[h] -= xe[i] * c[i * ld + h];
+      xe[i] /= c.Row(i)[i];
+      for (int h = 0; h < i; ++h) xe[h] -= xe[i] * c.Row(h)[i];
     }
   } else {
+    Eigen::Map<Eigen::MatrixXd> r_ee(xe + ne, ne, ne);  // only its upper triangle is read
+    for (int i = 0; i < ne; ++i) {
+      for (int j = i; j < ne; ++j) r_ee(i, j) = c.Row(i)[j];
+    }
     Eigen::Map<Eigen::VectorXd> v(xe, ne);
-    n.conditional.leftCols(ne).triangularView<Eigen::Upper>().solveInPlace(v);
+    r_ee.triangularView<Eigen::Upper>().solveInPlace(v);
   }
   for (int i = 0; i < ne; ++i) (*x)[n.eliminated[i]] = xe[i];
 }
@@ -186,7 +201,10 @@ std::vector<double> Treemap::Estimate(const std::vector<int>& variables) {
 
 double Treemap::MinimumCost() {
   Update();
-  return root_ < 0 ? 0.0 : nodes_[root_].marginal.squaredNorm();
+  if (root_ < 0) return 0.0;
+  double sum = 0.0;
+  for (double v : nodes_[root_].marginal.values) sum += v * v;
+  return sum;
 }
 
 }  // namespace loopbench

@@ -159,6 +159,22 @@ class Treemap {
   double WorstCaseCost(int node = -1) const;
 
  private:
+  // An upper-trapezoidal matrix (entries below the diagonal zero) stored row by row from the diagonal on:
+  // row i holds columns i .. cols - 1. Half the memory of a dense triangle.
+  struct PackedUpper {
+    int rows = 0, cols = 0;
+    std::vector<double> values;
+    // (i, j) for j >= i.
+    const double* Row(int i) const { return values.data() + Offset(i) - i; }
+    double* Row(int i) { return values.data() + Offset(i) - i; }
+    std::size_t Offset(int i) const {
+      return static_cast<std::size_t>(i) * static_cast<std::size_t>(cols) -
+             static_cast<std::size_t>(i) * static_cast<std::size_t>(i - 1) / 2;
+    }
+    // The upper part of m (m.rows() <= m.cols()).
+    void Assign(const Eigen::Ref<const Eigen::MatrixXd>& m);
+  };
+
   struct Node {
     int parent = -1;
     int child[2] = {-1, -1};
@@ -173,11 +189,11 @@ class Treemap {
     std::vector<int> eliminated;              // column order
     std::vector<std::pair<int, int>> passed;  // (variable, leaf count in this subtree), sorted by id
     int stacked_variables = 0;
-    double update_cost = 0.0;     // c(stacked_variables)
-    double worst_cost = 0.0;      // update_cost + max over the children's worst_cost (§1.3)
-    Eigen::MatrixXd conditional;  // [R_ee R_ep | d_e], eliminated.size() rows when full rank
-    Eigen::MatrixXd marginal;     // [R_pp | d_p] over the passed variables in sorted order
-    double scale = 0.0;           // norm of the stacked block, for the rank test
+    double update_cost = 0.0;  // c(stacked_variables)
+    double worst_cost = 0.0;   // update_cost + max over the children's worst_cost (§1.3)
+    PackedUpper conditional;   // [R_ee R_ep | d_e], eliminated.size() rows when full rank
+    PackedUpper marginal;      // [R_pp | d_p] over the passed variables in sorted order
+    double scale = 0.0;        // norm of the stacked block, for the rank test
     bool IsLeaf() const { return leaf_id >= 0; }
   };
 
