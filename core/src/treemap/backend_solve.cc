@@ -22,7 +22,9 @@ constexpr double kRankTolerance = 1e-12;
 void Treemap::PackedUpper::Assign(const Eigen::Ref<const Eigen::MatrixXd>& m) {
   rows = static_cast<int>(m.rows());
   cols = static_cast<int>(m.cols());
-  values.resize(Offset(rows));
+  // Exactly the size needed, reallocated when it changes (as an Eigen matrix is): a vector's spare
+  // capacity would hold on to memory the node no longer uses.
+  if (const std::size_t size = Offset(rows); values.size() != size) std::vector<double>(size).swap(values);
   for (int i = 0; i < rows; ++i) {
     double* row = Row(i);
     for (int j = i; j < cols; ++j) row[j] = m(i, j);
