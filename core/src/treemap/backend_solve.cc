@@ -111,14 +111,15 @@ void Treemap::BackSubstitute(int node, Eigen::VectorXd* x, std::vector<double>* 
   const size_t need = static_cast<size_t>(ne) * (ne > 8 ? ne + 1 : 1);
   if (rhs->size() < need) rhs->resize(std::max(need, 2 * rhs->size()));
   // Plain loops: ne is mostly a handful, where Eigen's per-expression setup dominated (a fifth of a small
-  // million-loop run). The operations and their order are Eigen's (axpy per column; for ne <= 8 one panel
-  // of its triangular solver), so the values are bit-identical; larger blocks are unpacked and go through
-  // Eigen.
+  // million-loop run). Every value goes through the operations of Eigen's code in its order (an axpy per
+  // column, then for ne <= 8 one panel of its triangular solver), so the results are bit-identical; larger
+  // blocks are unpacked and go through Eigen.
   double* xe = rhs->data();
-  for (int i = 0; i < ne; ++i) xe[i] = c.Row(i)[ne + np];
-  for (int j = 0; j < np; ++j) {
-    const double xj = (*x)[n.passed[j].first];
-    for (int i = 0; i < ne; ++i) xe[i] -= c.Row(i)[ne + j] * xj;
+  for (int i = 0; i < ne; ++i) {  // row by row, as the rows are stored; each x_e[i] sums in Eigen's order
+    const double* row = c.Row(i) + ne;
+    double sum = row[np];
+    for (int j = 0; j < np; ++j) sum -= row[j] * (*x)[n.passed[j].first];
+    xe[i] = sum;
   }
   if (ne <= 8) {
     for (int i = ne - 1; i >= 0; --i) {
