@@ -247,7 +247,7 @@ json LogGrowthJson(const std::vector<Slam2DStepRecord>& trace, int first_loop_st
   for (size_t k = 0; k < trace.size(); ++k) running[k] = max = std::max(max, trace[k].worst_case_cost);
   const size_t late = std::min<size_t>(3300, trace.size() - 1);
   // Median and max of the cost over half-decades of steps: a logarithmic cost rises by a constant step
-  // from bin to bin, a linear one by a factor of about 3. The cost is at most height x c(k) (k: the
+  // from bin to bin, a linear one by a factor of about 3. The cost is at most (height + 1) x c(k) (k: the
   // largest node), so the bins also hold the two factors: the worst path in units of c(k), and the height.
   json bins = json::array();
   for (double lo = 10; lo < static_cast<double>(trace.size()); lo *= std::sqrt(10.0)) {
