@@ -37,6 +37,7 @@ add_subdirectory(core)
 add_subdirectory(sim)
 add_subdirectory(plots)
 add_subdirectory(experiments)
+add_subdirectory(apps/loopbench)
 
 if(BUILD_TESTING)
   enable_testing()

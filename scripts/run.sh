@@ -16,7 +16,7 @@ cd "$(dirname "$0")/.."
 out=${1:-out/quick}
 scripts/setup.sh
 scripts/build.sh
-lb=build/experiments/cli/loopbench
+lb=build/apps/loopbench/loopbench
 mkdir -p "$out"
 "$lb" generate small --poses 500 --landmarks 100 --seed 1 --out "$out/world"
 "$lb" solve --engine ceres --init best --in "$out/world/world.g2o" --out "$out/solution.g2o" \
