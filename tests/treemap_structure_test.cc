@@ -226,8 +226,8 @@ TEST_P(TreemapStructure, MatchesTheEquivalentDenseProblemAfterMovesJoinsAndSpars
 
 INSTANTIATE_TEST_SUITE_P(Seeds, TreemapStructure, ::testing::Values(1, 2, 3, 4));
 
-// The worst-case cost recomputed from the leaves alone (treemap.md §1.3): a node stacks what its children
-// pass up (a leaf: its variables); a subtree passes a variable some leaf outside it also uses.
+// The worst-case cost recomputed from the leaves alone (docs/treemap.md §1.3): a node stacks what its
+// children pass up (a leaf: its variables); a subtree passes a variable some leaf outside it also uses.
 struct CostRecount {
   const Treemap& t;
   const TreemapCostModel& c;

@@ -1,6 +1,6 @@
 #pragma once
 
-// experiments/million_loop: treemap on the million-landmark loop (treemap.md §3b; sim/million.h), the
+// experiments/million_loop: treemap on the million-landmark loop (docs/treemap.md §3b; sim/million.h), the
 // original's run F. The world is streamed into the 2-D landmark driver one step at a time, as the robot
 // would see it: per-story selective estimate every step, poses marginalised, sparsification on, a full
 // estimate (every landmark) at waypoints and elevators.

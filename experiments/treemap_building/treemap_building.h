@@ -1,7 +1,7 @@
 #pragma once
 
-// experiments/treemap_building: Frese's treemap on the 29-room building (treemap.md §3a, our stand-in for
-// the DLR data set: sim/building.h), incrementally, one leaf per robot step, in three variants:
+// experiments/treemap_building: Frese's treemap on the 29-room building (docs/treemap.md §3a, our stand-in
+// for the DLR data set: sim/building.h), incrementally, one leaf per robot step, in three variants:
 //   exact       every pose kept (no joins can drop one), no sparsification;
 //   default     old poses marginalised by joins (the 2DL driver), no sparsification;
 //   sparsified  as default, plus pose sparsification (§1.10).

@@ -148,7 +148,7 @@ nlohmann::json BuildingStats::ToJson() const {
 }
 
 nlohmann::json DlrReferenceStats() {
-  return {{"source", "DLR Spatial Cognition data set, ../shared/docs/treemap.md section 3a"},
+  return {{"source", "DLR Spatial Cognition data set, docs/treemap.md §3a"},
           {"size", "60 m x 45 m (true path 58.5 m x 42.1 m)"},
           {"rooms", 29},
           {"n", 725},

@@ -142,7 +142,7 @@ nlohmann::json ManhattanStats::ToJson() const {
 
 nlohmann::json M3500ReferenceStats() {
   return {{"source",
-           "manhattanOlson3500.g2o and its true path, numbers from ../shared/docs/sgd.md section 2.1; "
+           "manhattanOlson3500.g2o and its true path, numbers from docs/sgd.md §2.1; "
            "intersection choices counted on the true path rebuilt from the file's odometry"},
           {"poses", 3500},
           {"odometry_edges", 3499},

@@ -65,13 +65,13 @@ nlohmann::json MillionStats::ToJson() const {
 }
 
 nlohmann::json FreseMillionReferenceStats() {
-  return {{"source", "Frese & Schroeder, IROS 2006; run F logs, ../shared/docs/treemap.md section 3b"},
+  return {{"source", "Frese & Schroeder, IROS 2006; run F logs, docs/treemap.md §3b"},
           {"n", 1032271},
           {"m", 14463587},
           {"p", 3708301},
           {"elevate_to_transitions", 880},
           {"path_length_estimate", 1.0e6},
-          {"path_length_note", "estimated as p x 0.274 m (treemap.md), not stated in the sources"},
+          {"path_length_note", "estimated as p x 0.274 m (docs/treemap.md §3b), not stated in the sources"},
           {"single_story_loop",
            {{"steps", 8398},
             {"path_length", 2304.7},

@@ -1,7 +1,7 @@
 #pragma once
 
 // Helpers shared by the simulated worlds (building.cc, million*.cc): path rounding and sampling, the
-// treemap.md §2 odometry covariance, segment intersection and interval sets for floor plans.
+// docs/treemap.md §2 odometry covariance, segment intersection and interval sets for floor plans.
 
 #include <utility>
 #include <vector>
@@ -27,7 +27,7 @@ std::vector<PathVertex> RoundCorners(const std::vector<Vector2>& waypoints, doub
 std::vector<SE2> SamplePath(const std::vector<PathVertex>& path, double step);
 
 // The TmgSimulator odometry covariance of a true step (dx, dy, dtheta) in the old pose's frame
-// (treemap.md §2): d = |(dx, dy, radius dtheta)|, sigma_t^2 = sigma^2 d, sigma_theta^2 = sigma_t^2 /
+// (docs/treemap.md §2): d = |(dx, dy, radius dtheta)|, sigma_t^2 = sigma^2 d, sigma_theta^2 = sigma_t^2 /
 // radius^2, with the x-theta and y-theta terms of a heading error integrated along the step. Singular when d
 // = 0.
 Matrix3 OdometryCovariance(const SE2& step, double sigma, double radius);

@@ -74,7 +74,7 @@ void Treemap::Invalidate(int node) {
   }
 }
 
-// Pairs the new leaf with a sibling chosen by Options::insertion under a new parent (treemap.md §1.7).
+// Pairs the new leaf with a sibling chosen by Options::insertion under a new parent (docs/treemap.md §1.7).
 void Treemap::Insert(int leaf_node) {
   nodes_[leaf_node].leaf_count = 1;
   if (root_ < 0) {
@@ -126,7 +126,7 @@ void Treemap::Detach(int leaf_node) {
 }
 
 // A variable lost the user `leaf` (still linked, lists still as before the change): starting from its old
-// elimination node, follow the child whose subtree still holds all new_total users (treemap.md §1.6).
+// elimination node, follow the child whose subtree still holds all new_total users (docs/treemap.md §1.6).
 int Treemap::DescendToElimination(int variable, int from, int new_total) const {
   int node = from;
   for (bool moved = true; moved && !nodes_[node].IsLeaf();) {
@@ -144,7 +144,7 @@ int Treemap::DescendToElimination(int variable, int from, int new_total) const {
 }
 
 // Reference counts and dirty paths for a leaf whose variable set goes from old_vars to new_vars
-// (treemap.md §1.6). Must run while every node's lists are valid.
+// (docs/treemap.md §1.6). Must run while every node's lists are valid.
 void Treemap::ChangeVariables(int leaf_node, const std::vector<int>& old_vars,
                               const std::vector<int>& new_vars) {
   const std::vector<int> before = Sorted(old_vars), after = Sorted(new_vars);
@@ -236,8 +236,8 @@ void Treemap::RefreshLists() {
   for (int n : scratch_order_) ComputeLists(n);
 }
 
-// treemap.md §1.3: sum the children's (or the leaf's) counts; a variable whose count reaches its total is
-// eliminated here, in order of first appearance; the rest is passed up in id order.
+// docs/treemap.md §1.3: sum the children's (or the leaf's) counts; a variable whose count reaches its total
+// is eliminated here, in order of first appearance; the rest is passed up in id order.
 void Treemap::ComputeLists(int node) {
   Node& n = nodes_[node];
   if (saving_) {

@@ -1,5 +1,5 @@
-// Joining with permanent marginalisation (treemap.md §1.9) and sparsification (§1.10): both replace leaves
-// by the marginal of their rows over the variables that stay.
+// Joining with permanent marginalisation (docs/treemap.md §1.9) and sparsification (§1.10): both replace
+// leaves by the marginal of their rows over the variables that stay.
 
 #include <Eigen/QR>
 #include <algorithm>

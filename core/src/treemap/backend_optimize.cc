@@ -1,4 +1,4 @@
-// The treemap backend's HTP optimiser (treemap.md §1.7, §1.8): insertion, Kernighan-Lin runs of subtree
+// The treemap backend's HTP optimiser (docs/treemap.md §1.7, §1.8): insertion, Kernighan-Lin runs of subtree
 // moves, and the joins it makes by itself. Joining and sparsification proper live in backend_join.cc.
 //
 // Moves are evaluated for real: MoveSubtree() relinks the tree and clears only the bookkeeping flags of the

@@ -1,5 +1,5 @@
 // The numerical half of the treemap backend: the upward QR pass and the downward back-substitution
-// (treemap.md §1.4, §1.5). Tree structure and bookkeeping live in backend.cc.
+// (docs/treemap.md §1.4, §1.5). Tree structure and bookkeeping live in backend.cc.
 
 #include <Eigen/QR>
 #include <algorithm>
@@ -14,7 +14,7 @@ namespace loopbench {
 namespace {
 
 // A diagonal entry of an eliminated block below this fraction of the stacked block's norm counts as zero
-// (the original asserts a non-zero divisor, treemap.md §4).
+// (the original asserts a non-zero divisor, docs/treemap.md §4).
 constexpr double kRankTolerance = 1e-12;
 
 }  // namespace
@@ -36,7 +36,7 @@ void Treemap::Update() {
   for (int n : scratch_order_) Factorize(n);
 }
 
-// treemap.md §1.4: stack, order eliminated-then-passed, unpivoted Householder QR, split.
+// docs/treemap.md §1.4: stack, order eliminated-then-passed, unpivoted Householder QR, split.
 void Treemap::Factorize(int node) {
   Node& n = nodes_[node];
   const int ne = static_cast<int>(n.eliminated.size());
@@ -91,7 +91,7 @@ void Treemap::Factorize(int node) {
   ++qr_count_;
 }
 
-// treemap.md §1.5: x_e = R_ee^-1 (d_e - R_ep x_p), with x_p already set by the ancestors. `rhs` is the
+// docs/treemap.md §1.5: x_e = R_ee^-1 (d_e - R_ep x_p), with x_p already set by the ancestors. `rhs` is the
 // caller's scratch (grown as needed), so the walk over thousands of nodes allocates nothing.
 void Treemap::BackSubstitute(int node, Eigen::VectorXd* x, std::vector<double>* rhs) const {
   const Node& n = nodes_[node];

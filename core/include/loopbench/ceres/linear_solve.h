@@ -2,8 +2,8 @@
 
 // Ceres on a treemap's linear system: min sum over leaves ||a x_variables - b||^2 (treemap/backend.h), one
 // linear residual block per leaf over scalar parameter blocks, sparse normal Cholesky. The independent check
-// behind "treemap equals a batch solve of the same linearisation" (treemap.md §5): the treemap and this see
-// exactly the same rows, so any difference is the solvers'.
+// behind "treemap equals a batch solve of the same linearisation" (docs/treemap.md §5): the treemap and this
+// see exactly the same rows, so any difference is the solvers'.
 
 #include <Eigen/Core>
 #include <string>

@@ -9,7 +9,7 @@
 // consecutive non-gauge poses in id order, run one V-cycle from Delta = 0 (block Gauss-Seidel smoothing,
 // exact dense LDLT solve on the coarsest level), and add Delta to the poses (theta not wrapped). No line
 // search, step clamp or damping: from a poor start (raw odometry) it may converge to a wrong, folded map,
-// the failure Olson et al. 2006 are recalled to report (docs/sgd.md 3.2).
+// the failure Olson et al. 2006 are recalled to report (docs/sgd.md §3.2).
 
 #include <string>
 

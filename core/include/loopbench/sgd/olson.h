@@ -1,7 +1,7 @@
 #pragma once
 
 // Olson, Leonard & Teller, "Fast Iterative Alignment of Pose Graphs with Poor Initial Estimates", ICRA 2006:
-// stochastic gradient descent on the global-relative incremental state (sgd.md §1.2-§1.9).
+// stochastic gradient descent on the global-relative incremental state (docs/sgd.md §1.2-§1.9).
 //
 // Each iteration: recompute the diagonal preconditioner M (a difference array over the increments each
 // constraint spans) and gamma (per-dimension minimum of diag(W)); then, for each constraint (a, b) in turn,

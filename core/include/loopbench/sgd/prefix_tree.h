@@ -1,9 +1,9 @@
 #pragma once
 
 // The O(log N) structure behind Olson's SGD (Olson, Leonard & Teller, ICRA 2006, Sec. IV-D; our own
-// derivation, sgd.md §1.8). Poses p_0..p_{N-1} are prefix sums of world-frame increments d_k = p_k - p_{k-1}.
-// A constraint between a < b adds c * w_k to every increment k in (a, b], with per-increment weights w_k
-// fixed for the iteration (w_k = 1 / M_k). That changes the pose prefix sum
+// derivation, docs/sgd.md §1.8). Poses p_0..p_{N-1} are prefix sums of world-frame increments
+// d_k = p_k - p_{k-1}. A constraint between a < b adds c * w_k to every increment k in (a, b], with
+// per-increment weights w_k fixed for the iteration (w_k = 1 / M_k). That changes the pose prefix sum
 //
 //   P(i) = B(i) + A(i) * Wp(i) + C(i),   Wp(i) = sum_{k <= i} w_k,
 //

@@ -1,10 +1,10 @@
 #pragma once
 
-// The generic treemap backend (Frese 2006; treemap.md §1.2-§1.7): incremental linear least squares on a
+// The generic treemap backend (Frese 2006; docs/treemap.md §1.2-§1.7): incremental linear least squares on a
 // binary tree whose leaves hold whitened linearised measurements.
 //
 // * A leaf is a dense row block [A | b] over scalar variable ids (cost ||A x - b||^2); each leaf counts
-//   once for every variable it lists (the per-variable reference count, treemap.md §1.2).
+//   once for every variable it lists (the per-variable reference count, docs/treemap.md §1.2).
 // * A variable is eliminated at the lowest node whose subtree holds every leaf that uses it (§1.3). The
 //   root eliminates everything that is left and passes nothing.
 // * Update() is the lazy upward pass (§1.4): every dirty node stacks its children's passed rows (a leaf
@@ -55,7 +55,7 @@ struct TreemapOptions {
     // Descend from the root into the child with fewer leaves and pair the new leaf with the leaf reached:
     // the tree stays weight-balanced (height about log2(leaves)) but ignores which variables are shared.
     kBalanced,
-    // A new root over the old root and the new leaf (treemap.md §1.7 step 1, before the optimiser moves
+    // A new root over the old root and the new leaf (docs/treemap.md §1.7 step 1, before the optimiser moves
     // it): a chain of height = leaves - 1.
     kNewRoot,
     // kNewRoot, then the leaf moved above the node, among those sharing a variable with it, that gives the

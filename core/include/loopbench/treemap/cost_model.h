@@ -1,6 +1,6 @@
 #pragma once
 
-// The treemap optimiser's time model (treemap.md §1.3): modelled seconds for one node QR over n stacked
+// The treemap optimiser's time model (docs/treemap.md §1.3): modelled seconds for one node QR over n stacked
 // variables, c(n) = c0 + c1 n + c2 n^2 + c3 n^3, fitted to this machine's own QR timings. The optimiser
 // only ever compares modelled costs, so its decisions are deterministic: the clock is read once, when the
 // model is fitted, never during a run.
@@ -12,7 +12,7 @@ namespace loopbench {
 struct TreemapCostModel {
   // FitTreemapCostModel(MeasureQrTimes({4, 8, ..., 128}, 31)) on the development machine (AMD EPYC, 2
   // cores, g++ 12 -O3, Eigen 3.4 HouseholderQR): c(16) = 4.7 us, c(32) = 23 us, c(64) = 135 us, about 5x
-  // faster than the original's fit (treemap.md §1.3). experiments/treemap_building records a fresh fit.
+  // faster than the original's fit (docs/treemap.md §1.3). experiments/treemap_building records a fresh fit.
   double c0 = 4.51e-7, c1 = 2.01e-8, c2 = 9.80e-9, c3 = 3.545e-10;
   // Modelled seconds of one node list recomputation over n stacked variables, b0 + b1 n: the optimiser's
   // budget currency (the original charged a flat 3.8 us). Our choice: b0 from a scratch SLAM-shaped run

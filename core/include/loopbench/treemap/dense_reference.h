@@ -1,6 +1,6 @@
 #pragma once
 
-// The test oracle for the treemap backend (treemap.md §1.5, TmTreemap::computeEstimateByQR): every leaf
+// The test oracle for the treemap backend (docs/treemap.md §1.5, TmTreemap::computeEstimateByQR): every leaf
 // stacked into one dense system [A | b], solved by column-pivoted Householder QR in double precision.
 
 #include <Eigen/Core>

@@ -1,6 +1,6 @@
 #pragma once
 
-// Linearisation of loopbench's 2-D error terms into the whitened rows a treemap leaf holds (treemap.md
+// Linearisation of loopbench's 2-D error terms into the whitened rows a treemap leaf holds (docs/treemap.md
 // §1.2, §1.12 item 2). For an error e(x) with information Omega = U^T U (U upper triangular) linearised at
 // x0, e(x) ~ e(x0) + J (x - x0), so U e(x) ~ A x - b with
 //   A = U J,   b = U (J x0 - e(x0)),
@@ -8,11 +8,11 @@
 //
 // The errors are exactly those of model/residuals.h (g2o's: e = t2v(Z^-1 (Xi^-1 Xj)) for a pose edge,
 // e = Ri^T (l - ti) - z for an observation), not the original treemap's odometry formula
-// h = (R(-theta_o)(p_n - p_o), theta_n - theta_o) (treemap.md §2), which differs from g2o's by the rotation
-// of the translational error into the measurement's frame; one objective for every engine matters more here
-// than fidelity to the original's parameterisation. Angles: theta variables are unwrapped (the rows are
-// linear in them); only the angular error at the linearisation point is wrapped (residuals.h wraps it), so
-// the row is the linear model of the wrapped error around x0.
+// h = (R(-theta_o)(p_n - p_o), theta_n - theta_o) (docs/treemap.md §2), which differs from g2o's by the
+// rotation of the translational error into the measurement's frame; one objective for every engine matters
+// more here than fidelity to the original's parameterisation. Angles: theta variables are unwrapped (the rows
+// are linear in them); only the angular error at the linearisation point is wrapped (residuals.h wraps it),
+// so the row is the linear model of the wrapped error around x0.
 
 #include <Eigen/Core>
 #include <vector>
@@ -38,12 +38,12 @@ LinearRows LinearizePoseEdge(const SE2& xi, const SE2& xj, const SE2& z, const M
 
 // Observation z ~ Ri^T (l - ti) at (xi, l): 2 rows over (xi.x, xi.y, xi.theta, l.x, l.y), with J_e_xi, J_e_l
 // of ObservationError. At a landmark initialised from this measurement (l = xi * z) the theta column is
-// built from the measured relative position, as treemap.md §4 asks.
+// built from the measured relative position, as docs/treemap.md §4 asks.
 LinearRows LinearizeObservation(const SE2& xi, const Vector2& l, const Vector2& z,
                                 const Matrix2& information);
 
 // Absolute prior on a pose, e = (x - m.x, y - m.y, wrap(theta - m.theta)): 3 rows over (x, y, theta). Fixes
-// the gauge (treemap.md §4).
+// the gauge (docs/treemap.md §4).
 LinearRows LinearizePosePrior(const SE2& x, const SE2& mean, const Matrix3& information);
 
 // Stacks LinearRows into one leaf, merging columns of variables that occur in several pieces.

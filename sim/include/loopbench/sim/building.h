@@ -1,7 +1,7 @@
 #pragma once
 
 // A synthetic office building standing in for the DLR "Spatial Cognition" data set of Frese's treemap
-// (../shared/docs/treemap.md §3a: about 60 m x 45 m, 29 rooms, 505 m in about 3300 steps, 3 large loops, a
+// (docs/treemap.md §3a: about 60 m x 45 m, 29 rooms, 505 m in about 3300 steps, 3 large loops, a
 // camera seeing circular floor markers with sigma about 4-7 cm and at most about 4.4 m away).
 //
 // Plan (fixed, 60 m x 45 m, building_plan.cc): a 2 m wide corridor ring (centre lines x = 7, x = 53,
@@ -34,7 +34,7 @@
 // grid of landmark_spacing over every room and corridor floor; markers seen fewer than min_observations
 // times are dropped, so every remaining one is constrained.
 //
-// Odometry (treemap.md §2, the TmgSimulator formula): for a true step (dx, dy, dtheta) in the old pose's
+// Odometry (docs/treemap.md §2, the TmgSimulator formula): for a true step (dx, dy, dtheta) in the old pose's
 // frame, d = |(dx, dy, robot_radius * dtheta)|, sigma_t^2 = odometry_sigma^2 d, sigma_theta^2 =
 // odometry_sigma^2 d / robot_radius^2 and
 //   C = [[st dy^2 / 3 + sigma_t^2, -st dx dy / 3, -st dy / 2],
@@ -79,7 +79,7 @@ struct BuildingOptions {
   double sensor_fov_degrees = 90;  // full opening angle, centred on the heading
   double sigma_along = 0.06;       // m, along the line of sight
   double sigma_across = 0.04;      // m, across it
-  // Odometry (treemap.md §2).
+  // Odometry (docs/treemap.md §2).
   double odometry_sigma = 0.01;  // m / sqrt(m)
   double robot_radius = 0.3;     // m
 
@@ -153,7 +153,7 @@ struct BuildingWorld {
 // Throws std::invalid_argument when !options.IsValid().
 BuildingWorld GenerateBuilding(const BuildingOptions& options);
 
-// The DLR numbers quoted in treemap.md §3a, for world.json.
+// The DLR numbers quoted in docs/treemap.md §3a, for world.json.
 nlohmann::json DlrReferenceStats();
 
 }  // namespace loopbench

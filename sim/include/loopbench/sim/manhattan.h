@@ -1,11 +1,11 @@
 #pragma once
 
 // Olson's synthetic "Manhattan world" (the M3500 data set of Olson, Leonard, Teller, ICRA 2006), rebuilt from
-// the statistics of the public file (../shared/docs/sgd.md §2.1) and of its true path. The noisy odometry of
+// the statistics of the public file (docs/sgd.md §2.1) and of its true path. The noisy odometry of
 // manhattanOlson3500.g2o rounds to one of four exact moves, so it gives the true path back exactly, and that
 // path shows a street grid: blocks of 4 m, the robot drives along the streets and chooses only at the
 // intersections (straight 45, left 273, right 276, U-turn 280 of 874 choices). Per step that is
-// P(straight) = 0.75 + 0.25 * 0.05 = 0.76 and 0.08 for each turn, the frequencies sgd.md quotes.
+// P(straight) = 0.75 + 0.25 * 0.05 = 0.76 and 0.08 for each turn, the frequencies docs/sgd.md quotes.
 //
 // Walk: 1 m steps on a grid; pose 0 at the origin facing +x, 1 m past an intersection (as in M3500, whose
 // first turn is at pose 3). Intersections are the cells with (x + 1) mod block == 0 and y mod block == 0
@@ -106,7 +106,7 @@ struct ManhattanWorld {
 ManhattanWorld GenerateManhattan(const ManhattanOptions& options);
 
 // The statistics of the public M3500 (manhattanOlson3500.g2o and its true path) as quoted in
-// ../shared/docs/sgd.md §2.1, plus the intersection choices counted on its true path; for reports that put a
+// docs/sgd.md §2.1, plus the intersection choices counted on its true path; for reports that put a
 // generated world next to the original.
 nlohmann::json M3500ReferenceStats();
 
