@@ -11,8 +11,11 @@
 #include <sstream>
 #include <string>
 
+#include "loopbench/model/chi2.h"
+#include "loopbench/model/initialise.h"
 #include "loopbench/model/input_error.h"
 #include "loopbench/model/problem2d_builder.h"
+#include "loopbench/sim/small_world.h"
 
 namespace loopbench {
 namespace {
@@ -340,6 +343,110 @@ TEST(G2oReader, FileReaderNamesThePath) {
   } catch (const InputError& e) {
     EXPECT_TRUE(Contains(e.what(), "cannot open file: No such file or directory"));
   }
+}
+
+// Edges only (SE-Sync's layout): a loop 0-1-2-0 with one edge written backwards, a pose 3 hanging off 2 by
+// an edge written from 3, and a landmark 10 seen from 1 and 3.
+constexpr const char* kEdgesOnly =
+    "EDGE_SE2 0 1 1 0 0.5 1 0 0 1 0 1\n"
+    "EDGE_SE2 2 1 -0.4 0.9 -0.6 1 0 0 1 0 1\n"
+    "EDGE_SE2 2 0 0.1 -1.2 2.0 1 0 0 1 0 1\n"
+    "EDGE_SE2 3 2 0.5 0.2 -0.1 2 0.3 0.1 5 -0.2 9\n"
+    "EDGE_SE2_XY 1 10 2 1 1 0 1\n"
+    "EDGE_SE2_XY 3 10 1 -1 1 0 1\n";
+
+TEST(G2oReader, CreatesVerticesOfEdgesOnlyFileAlongSpanningTree) {
+  ReadSummary summary;
+  const Problem2D p = Read(kEdgesOnly, {}, &summary);
+  EXPECT_TRUE(summary.vertices_from_edges);
+  ASSERT_EQ(p.poses.size(), 4u);
+  ASSERT_EQ(p.points.size(), 1u);
+  EXPECT_EQ(p.poses[p.FindPose(3)].line, 4);  // a created vertex takes the line of its first reference
+  // Breadth first from pose 0 in edge order: 1 over the first edge, 2 over the third (backwards), then 3.
+  const SE2 x0 = p.poses[p.FindPose(0)].estimate;
+  EXPECT_EQ(x0.translation(), Vector2::Zero());
+  EXPECT_EQ(x0.theta(), 0.0);
+  const SE2 x1 = SE2(1, 0, 0.5);
+  const SE2 x2 = Inverse(SE2(0.1, -1.2, 2.0));
+  const SE2 x3 = x2 * Inverse(SE2(0.5, 0.2, -0.1));
+  for (const auto& [id, expected] : {std::pair<VertexId, SE2>{1, x1}, {2, x2}, {3, x3}}) {
+    const SE2& x = p.poses[p.FindPose(id)].estimate;
+    EXPECT_NEAR(x.x(), expected.x(), 1e-12) << "pose " << id;
+    EXPECT_NEAR(x.y(), expected.y(), 1e-12) << "pose " << id;
+    EXPECT_NEAR(x.theta(), expected.theta(), 1e-12) << "pose " << id;
+  }
+  const Vector2 l = p.points[p.FindPoint(10)].estimate;  // from its first observation, by pose 1
+  EXPECT_NEAR(l.x(), (x1 * SE2(2, 1, 0)).x(), 1e-12);
+  EXPECT_NEAR(l.y(), (x1 * SE2(2, 1, 0)).y(), 1e-12);
+}
+
+TEST(G2oReader, EdgesOnlyFileRoundTripsAsFileWithTreeVertices) {
+  const Problem2D edges_only = Read(kEdgesOnly);
+  std::stringstream with_vertices;
+  WriteG2o(edges_only, with_vertices);
+  EXPECT_TRUE(Contains(with_vertices.str(), "VERTEX_SE2 3 "));
+  EXPECT_TRUE(Contains(with_vertices.str(), "VERTEX_XY 10 "));
+  ReadSummary summary;
+  const Problem2D back = Read(with_vertices.str(), {}, &summary);
+  EXPECT_FALSE(summary.vertices_from_edges);
+  ExpectSameGraph(edges_only, back);
+}
+
+// Drops every VERTEX_SE2 / VERTEX_XY line of a g2o text.
+std::string WithoutVertices(const std::string& text) {
+  std::istringstream in(text);
+  std::string out, line;
+  while (std::getline(in, line)) {
+    if (line.rfind("VERTEX_", 0) != 0) out += line + "\n";
+  }
+  return out;
+}
+
+TEST(G2oReader, EdgesOnlyWorldMatchesTreeInitialisationWithFiniteChi2) {
+  SmallWorldOptions options;
+  options.poses = 300;
+  options.landmarks = 40;
+  Problem2D world = GenerateSmallWorld(options).problem;
+  std::stringstream text;
+  WriteG2o(world, text);
+  const Problem2D edges_only = Read(WithoutVertices(text.str()));
+  Problem2D tree = Read(text.str());
+  ASSERT_EQ(tree.poses[tree.PosesById().front()].estimate.translation(), Vector2::Zero());
+  ASSERT_EQ(tree.poses[tree.PosesById().front()].estimate.theta(), 0.0);
+  Initialise(Initialisation::kTree, &tree);
+  ExpectSameGraph(tree, edges_only);
+  const double chi2 = Chi2(edges_only);
+  EXPECT_TRUE(std::isfinite(chi2)) << chi2;
+  EXPECT_GT(chi2, 0.0);
+}
+
+TEST(G2oReader, RejectsDisconnectedEdgesOnlyFile) {
+  const std::string msg = ReadError(
+      "EDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\n"
+      "EDGE_SE2 2 3 1 0 0 1 0 0 1 0 1\n");
+  EXPECT_TRUE(Contains(msg, "bad.g2o:2:"));
+  EXPECT_TRUE(Contains(msg, "pose 2 is not connected to the anchor (pose 0)"));
+}
+
+TEST(G2oReader, RejectsEdgesOnlyPoseReachedOnlyThroughLandmarks) {
+  const std::string msg = ReadError(
+      "EDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\n"
+      "EDGE_SE2_XY 1 10 1 1 1 0 1\n"
+      "EDGE_SE2_XY 7 10 1 1 1 0 1\n");
+  EXPECT_TRUE(Contains(msg, "bad.g2o:3:"));
+  EXPECT_TRUE(Contains(msg, "pose 7 is not reached from pose 0 through EDGE_SE2 records"));
+}
+
+TEST(G2oReader, RejectsEdgesOnlyLandmarkIdThatIsAPoseId) {
+  const std::string msg = ReadError("EDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\nEDGE_SE2_XY 0 1 1 1 1 0 1\n");
+  EXPECT_TRUE(Contains(msg, "bad.g2o:2:"));
+  EXPECT_TRUE(Contains(msg, "1 is a pose"));
+}
+
+TEST(G2oReader, RejectsUndeclaredPoseWhenFileHasOnlyPointVertices) {
+  const std::string msg = ReadError("VERTEX_XY 5 0 0\nEDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\n");
+  EXPECT_TRUE(Contains(msg, "bad.g2o:2:"));
+  EXPECT_TRUE(Contains(msg, "does not exist"));
 }
 
 TEST(G2oWriter, RoundTripIsBitExact) {

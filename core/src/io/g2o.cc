@@ -1,11 +1,14 @@
 #include "loopbench/io/g2o.h"
 
+#include <deque>
 #include <istream>
 #include <ostream>
 #include <unordered_set>
 #include <utility>
+#include <vector>
 
 #include "io/text_records.h"
+#include "loopbench/model/initialise.h"
 #include "loopbench/model/input_error.h"
 #include "loopbench/model/problem2d_builder.h"
 
@@ -37,6 +40,38 @@ Matrix2 UpperRowMajor2(const Record& r, std::size_t first) {
   return info;
 }
 
+// An edges-only file's poses are set by composing EDGE_SE2 measurements outwards from the anchor, so every
+// pose must be reached through pose edges: one tied in only through landmarks would keep the identity.
+void RequirePoseEdgeSpanningTree(const Problem2D& p) {
+  std::vector<int> anchors = p.GaugePoses();
+  if (anchors.empty()) anchors.push_back(p.PosesById().front());
+  std::vector<std::vector<int>> adjacent(p.poses.size());
+  for (const PoseEdge& e : p.edges) {
+    adjacent[e.from].push_back(e.to);
+    adjacent[e.to].push_back(e.from);
+  }
+  std::vector<bool> reached(p.poses.size(), false);
+  std::deque<int> queue(anchors.begin(), anchors.end());
+  for (int a : anchors) reached[a] = true;
+  while (!queue.empty()) {
+    const int v = queue.front();
+    queue.pop_front();
+    for (int w : adjacent[v]) {
+      if (!reached[w]) {
+        reached[w] = true;
+        queue.push_back(w);
+      }
+    }
+  }
+  for (std::size_t v = 0; v < p.poses.size(); ++v) {
+    if (reached[v]) continue;
+    throw InputError(p.source, p.poses[v].line,
+                     "file has no VERTEX records, and pose " + std::to_string(p.poses[v].id) +
+                         " is not reached from pose " + std::to_string(p.poses[anchors.front()].id) +
+                         " through EDGE_SE2 records, so its estimate cannot be initialised");
+  }
+}
+
 }  // namespace
 
 Problem2D ReadG2o(std::istream& in, const std::string& name, const ReadOptions& options,
@@ -47,8 +82,11 @@ Problem2D ReadG2o(std::istream& in, const std::string& name, const ReadOptions& 
   internal::RecordReader reader(in, name);
   Problem2DBuilder builder(name);
   Record r;
+  bool has_vertices = false, has_edges = false;
   while (reader.Next(&r)) {
     const std::string& tag = r.tag();
+    has_vertices = has_vertices || tag == "VERTEX_SE2" || tag == "VERTEX_XY";
+    has_edges = has_edges || tag == "EDGE_SE2" || tag == "EDGE_SE2_XY";
     if (tag == "VERTEX_SE2") {
       ExpectValues(r, 4);
       builder.AddPose(ParseId(r, 1, "id"),
@@ -75,7 +113,15 @@ Problem2D ReadG2o(std::istream& in, const std::string& name, const ReadOptions& 
     }
   }
   seen.lines = reader.lines();
-  return std::move(builder).Build();
+  if (has_vertices || !has_edges) return std::move(builder).Build();
+  // Edges only: create the vertices the edges name, then set them along the pose-edge spanning tree.
+  seen.vertices_from_edges = true;
+  BuildOptions build;
+  build.create_missing_vertices = true;
+  Problem2D problem = std::move(builder).Build(build);
+  RequirePoseEdgeSpanningTree(problem);
+  Initialise(Initialisation::kTree, &problem);
+  return problem;
 }
 
 Problem2D ReadG2oFile(const std::string& path, const ReadOptions& options, ReadSummary* summary) {

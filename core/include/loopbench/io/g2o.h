@@ -7,6 +7,9 @@
 //   EDGE_SE2_XY i l dx dy         I11 I12 I22
 //   FIX         id [id ...]
 // Lines starting with '#' are comments; unknown tags are skipped and counted (an error with strict).
+// A file with no VERTEX_SE2 / VERTEX_XY record (as SE-Sync publishes them) gets its vertices from the edges'
+// ids: the anchor (FIX'd poses, else the lowest id) at the identity, the other poses composed along the BFS
+// spanning tree of EDGE_SE2 records (all must be reached), points from their first observation.
 
 #include <iosfwd>
 #include <string>

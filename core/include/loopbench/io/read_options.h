@@ -15,6 +15,9 @@ struct ReadSummary {
   int lines = 0;
   int unknown_records = 0;
   std::map<std::string, int> unknown_tags;  // tag -> count
+  // The file had edges but no vertex records (g2o as SE-Sync publishes it): the vertices were created from
+  // the edges' ids and initialised from the pose-edge spanning tree.
+  bool vertices_from_edges = false;
 };
 
 }  // namespace loopbench
