@@ -42,5 +42,8 @@ add_library(loopbench::core ALIAS loopbench_core)
 target_include_directories(loopbench_core
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(loopbench_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE Ceres::ceres)
+# SHA-256 (report/sha256.cc) from Debian's libcrypto (libssl-dev).
+find_package(OpenSSL 3 REQUIRED)
+target_link_libraries(loopbench_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+                      PRIVATE Ceres::ceres OpenSSL::Crypto)
 loopbench_warnings(loopbench_core)

@@ -27,6 +27,17 @@ TEST(Sha256, PaddingBoundariesGiveDistinctDigests) {
   EXPECT_NE(Sha256Hex(std::string(63, 'x')), Sha256Hex(std::string(64, 'x')));
 }
 
+TEST(Sha256, OfFileReadInPiecesMatchesDigestOfItsBytes) {
+  // Longer than the file reader's 64 KiB buffer, not a multiple of it, with every byte value.
+  std::string bytes(200003, '\0');
+  for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = static_cast<char>((i * 131) % 256);
+  const std::string path = ::testing::TempDir() + "/sha256_pieces.bin";
+  std::ofstream(path, std::ios::binary) << bytes;
+  EXPECT_EQ(Sha256OfFile(path), Sha256Hex(bytes));
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << std::string(1000000, 'a');
+  EXPECT_EQ(Sha256OfFile(path), "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+}
+
 TEST(Sha256, OfMissingFileIsAnInputError) { EXPECT_THROW(Sha256OfFile("/nonexistent/file.g2o"), InputError); }
 
 TEST(Provenance, RecordsBuildMachineDateAndInputHash) {
