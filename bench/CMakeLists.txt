@@ -22,5 +22,5 @@ add_executable(perf_suite
   perf_render.cc
   alloc_counter.cc
 )
-target_link_libraries(perf_suite PRIVATE loopbench::core loopbench::sim loopbench::plots benchmark::benchmark)
+target_link_libraries(perf_suite PRIVATE loopbench::core loopbench::report loopbench::sim loopbench::plots benchmark::benchmark)
 loopbench_warnings(perf_suite)

@@ -33,17 +33,20 @@ add_library(loopbench_core STATIC
   src/ceres/ground_truth.cc
   src/ceres/ground_truth_json.cc
   src/ceres/linear_solve.cc
-  src/report/sha256.cc
-  src/report/provenance.cc
-  ${LOOPBENCH_BUILD_INFO_CC}
 )
-add_dependencies(loopbench_core loopbench_build_info)
 add_library(loopbench::core ALIAS loopbench_core)
 target_include_directories(loopbench_core
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-# SHA-256 (report/sha256.cc) from Debian's libcrypto (libssl-dev).
-find_package(OpenSSL 3 REQUIRED)
-target_link_libraries(loopbench_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-                      PRIVATE Ceres::ceres OpenSSL::Crypto)
+target_link_libraries(loopbench_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE Ceres::ceres)
 loopbench_warnings(loopbench_core)
+
+# loopbench::report: provenance (report/*.h). The generated build_info.cc changes with every commit, so it
+# lives here, not in core: a new commit recompiles that one file and relinks only the programs that link
+# this library (those that record provenance). SHA-256 comes from Debian's libcrypto (libssl-dev).
+find_package(OpenSSL 3 REQUIRED)
+add_library(loopbench_report STATIC src/report/provenance.cc src/report/sha256.cc ${LOOPBENCH_BUILD_INFO_CC})
+add_dependencies(loopbench_report loopbench_build_info)
+add_library(loopbench::report ALIAS loopbench_report)
+target_link_libraries(loopbench_report PUBLIC loopbench::core PRIVATE OpenSSL::Crypto)
+loopbench_warnings(loopbench_report)

@@ -21,7 +21,7 @@ loopbench_test(isam_test)
 loopbench_test(format_test)
 loopbench_test(initialise_test)
 loopbench_test(ground_truth_test Ceres::ceres GTest::gmock)
-loopbench_test(report_test)
+loopbench_test(report_test loopbench::report)
 loopbench_test(small_world_test)
 
 # The command-line front end, run as a user would.
