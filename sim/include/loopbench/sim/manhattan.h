@@ -1,44 +1,12 @@
 #pragma once
 
-// Olson's synthetic "Manhattan world" (the M3500 data set of Olson, Leonard, Teller, ICRA 2006), rebuilt from
-// the statistics of the public file (docs/sgd.md §2.1) and of its true path. The noisy odometry of
-// manhattanOlson3500.g2o rounds to one of four exact moves, so it gives the true path back exactly, and that
-// path shows a street grid: blocks of 4 m, the robot drives along the streets and chooses only at the
-// intersections (straight 45, left 273, right 276, U-turn 280 of 874 choices). Per step that is
-// P(straight) = 0.75 + 0.25 * 0.05 = 0.76 and 0.08 for each turn, the frequencies docs/sgd.md quotes.
-//
-// Walk: 1 m steps on a grid; pose 0 at the origin facing +x, 1 m past an intersection (as in M3500, whose
-// first turn is at pose 3). Intersections are the cells with (x + 1) mod block == 0 and y mod block == 0
-// (in grid steps); block = 1 makes every cell one, so turns may happen anywhere. The walk is not confined:
-// M3500's 89 m x 57 m is one draw of this kind of walk (the mean span over seeds is about 95 m x 95 m).
-//
-// Loop closures. Independent per-pair detection does not fit M3500: a pose with one older pose on its cell
-// closes with it 27 % of the time, a pose with twelve or more such poses closes with each only 4 % of the
-// time, so the number of closures per pose saturates. The model here (the constants are fitted to M3500's
-// true path, see manhattan.cc): pose k makes A ~ Poisson(closure_attempts) recognition attempts; each
-// attempt matches one older pose j (k - j >= closure_min_separation, true distance d <= max_closure_distance)
-// with probability w(d_kj) / (closure_miss_weight + sum_i w(d_ki)), and nothing otherwise, with
-//   w(d) = 1 / (1 + (d / closure_falloff_distance)^closure_falloff_power).
-// Attempts may pick the same pose twice: such duplicate pairs are kept, as in M3500 (145 there).
-//
-// Edges: the odometry chain first (k-1 -> k), then the closures ordered by the newer pose. As in every public
-// M3500 file (manhattanOlson3500.g2o and .txt, input_M3500_g2o.g2o, manhattan.g2o: all 6007 + 2099 closure
-// records), a closure is stored from the older pose to the newer one (lower id first, measurement = pose of
-// the newer in the frame of the older); newer_first = true flips that (higher id first).
-//
-// Noise: every measured relative pose is the true one plus independent Gaussian noise of noise_sigma on x, y
-// and theta (M3500: sigma^2 = 0.0005, information 2000 I). extra_rotation_sigma adds independent Gaussian
-// noise of that sigma on every relative rotation (the M3500a/b/c recipe: 0.1, 0.2, 0.3 rad), and the theta
-// information is then set consistently to 1 / (noise_sigma^2 + extra_rotation_sigma^2), so chi2 at the truth
-// stays a chi-square with 3 * edges degrees of freedom. The pose estimates are dead reckoning from the noisy
-// odometry (theta wrapped to [-pi, pi), as in the public file).
-//
-// Determinism: the walk, the closures, the base noise and the extra rotation noise come from four separate
-// loopbench::Random streams derived from the seed, so the a/b/c variants share the graph and the base noise
-// of the plain world. Same options, same bytes.
-//
-// Cost: O(N) with a spatial hash of the visited cells (an attempt costs O(cells in range), not O(poses in
-// range)): 1,000,000 poses take about 3 s and 0.5 GB.
+// Olson's synthetic "Manhattan world" (the M3500 data set of Olson, Leonard, Teller, ICRA 2006), rebuilt
+// from the statistics of the public file and its true path (docs/sgd.md §2.1): a 1 m step walk on a street
+// grid that turns only at intersections, Poisson recognition attempts for the loop closures, Gaussian noise
+// on every relative pose (optionally extra rotation noise, the M3500a/b/c recipe).
+// Parameters and what they reproduce: docs/worlds.md §manhattan; the closure model's formula, edge order,
+// noise and random streams: docs/worlds.md §manhattan: generator details.
+// Deterministic: same options, same bytes. O(N): a million poses take about 3 s and 0.5 GB.
 
 #include <cstdint>
 #include <nlohmann/json_fwd.hpp>
@@ -59,7 +27,7 @@ struct ManhattanOptions {
   double straight_probability = 0.05;
   double left_probability = 0.3167;
   double right_probability = 0.3167;
-  // Loop closures (see the model above).
+  // Loop closures (the model: docs/worlds.md §manhattan: generator details).
   int closure_min_separation = 4;                  // steps
   double max_closure_distance = 4.47213595499958;  // m (sqrt(20): M3500's largest)
   double closure_attempts = 1.2;                   // mean recognition attempts per pose
