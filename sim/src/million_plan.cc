@@ -1,20 +1,6 @@
 // The story template of the million-landmark world (million.h) and the ground corridor joining the
 // towers: rooms, corridor ring, elevators, entrance passage, wall landmarks and the driving routes.
-//
-// Story layout (metres, story-local): outer walls [0, 85] x [0, 92]; a 6 m deep band of rooms along the
-// outside; a 2 m corridor ring (centre line x = 7, x = 78, y = 7, y = 85); a 6 m deep band of rooms inside
-// the ring; a closed core [14, 71] x [14, 78]. The elevators open onto the corridor from the inner band at
-// the middle of the east and west legs (ride points (78, 46) and (7, 46)); the entrance passage crosses the
-// south outer band at x = 41.5 .. 43.5 and is open to the ground corridor on story 0 only. 136 rooms
-// (76 outside, 60 inside), each about 3.9-4.1 m wide with a 1 m door in the middle of its corridor wall.
-//
-// Landmarks stand 0.15 m off the walls, every 0.5-0.7 m (uniform, from the seed), on both side walls of
-// every room, on the corridor faces of the inner corner blocks and on the passage walls: about 2,600 per
-// story (2,617 with seed 2). The back and front walls carry none, which keeps the observations per step near
-// the original's 3.9 (see million.h).
-//
-// Route: counter-clockwise along the corridor centre line; at every door the robot turns in, drives a
-// rectangle 0.9 m inside the room walls (starting away from its travel direction) and comes back out.
+// Layout in metres, landmark placement and the route: docs/worlds.md §million: generator details.
 
 #include <algorithm>
 #include <cmath>

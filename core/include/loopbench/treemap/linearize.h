@@ -2,17 +2,10 @@
 
 // Linearisation of loopbench's 2-D error terms into the whitened rows a treemap leaf holds (docs/treemap.md
 // §1.2, §1.12 item 2). For an error e(x) with information Omega = U^T U (U upper triangular) linearised at
-// x0, e(x) ~ e(x0) + J (x - x0), so U e(x) ~ A x - b with
-//   A = U J,   b = U (J x0 - e(x0)),
-// over the absolute variables x (the backend minimises ||A x - b||^2, backend.h).
-//
-// The errors are exactly those of model/residuals.h (g2o's: e = t2v(Z^-1 (Xi^-1 Xj)) for a pose edge,
-// e = Ri^T (l - ti) - z for an observation), not the original treemap's odometry formula
-// h = (R(-theta_o)(p_n - p_o), theta_n - theta_o) (docs/treemap.md §2), which differs from g2o's by the
-// rotation of the translational error into the measurement's frame; one objective for every engine matters
-// more here than fidelity to the original's parameterisation. Angles: theta variables are unwrapped (the rows
-// are linear in them); only the angular error at the linearisation point is wrapped (residuals.h wraps it),
-// so the row is the linear model of the wrapped error around x0.
+// x0: A = U J, b = U (J x0 - e(x0)), over the absolute variables x (the backend minimises ||A x - b||^2).
+// The errors are exactly model/residuals.h's (g2o's), not the original treemap's odometry formula
+// (docs/treemap.md §2). theta variables are unwrapped (rows are linear in them); only the angular error at
+// x0 is wrapped, so a row is the linear model of the wrapped error around x0 (§4).
 
 #include <Eigen/Core>
 #include <vector>
