@@ -1,22 +1,9 @@
 #pragma once
 
 // Internal to the relaxation baselines (gauss_seidel.cc, mlr.cc): the linearised pose-graph system
-// H Delta = -g of loopbench's chi2 and the block Gauss-Seidel sweep both engines use. Header-only so that
-// both engines share one definition without another library source.
-//
-// Linearisation (model/residuals.h is the one definition of the objective): for every edge
-// c = (i, j, z, Omega) with error e_c = PoseEdgeError(x_i, x_j, z) and its analytic Jacobians J_e_xi, J_e_xj
-// over the (x, y, theta) coordinates,
-//   chi2(x + Delta) ~ chi2(x) + 2 g^T Delta + Delta^T H Delta,
-//   H_ii += J_e_xi^T Omega J_e_xi,   H_jj += J_e_xj^T Omega J_e_xj,
-//   H_ij += J_e_xi^T Omega J_e_xj,   H_ji = H_ij^T,
-//   g_i  += J_e_xi^T Omega e_c,      g_j  += J_e_xj^T Omega e_c,
-// the Gauss-Newton system (the common factor 2 of chi2's gradient and Hessian cancels). e_theta is wrapped
-// to [-pi, pi) by PoseEdgeError, so the linear model always aims at the nearest branch of the angle.
-//
-// Unknowns: the non-gauge poses (Problem2D::GaugePoses() are held fixed and have no row), numbered in id
-// order (unknown k is the pose with the k-th smallest non-gauge id). An edge to a gauge pose contributes to
-// the other end's H_ii and g_i only. Edges may name either end first: the linearisation does not care.
+// H Delta = -g of loopbench's chi2 (docs/sgd.md §3.3) and the block Gauss-Seidel sweep both engines use.
+// Header-only so that both engines share one definition without another library source. The
+// linearisation and the numbering of the unknowns are stated at PoseGraphSystem below.
 
 #include <Eigen/Cholesky>
 #include <stdexcept>
@@ -97,6 +84,15 @@ inline void GaussSeidelSweep(const BlockMatrix& H, const std::vector<Matrix3>& d
 
 // The linearised pose graph. The structure (unknown numbering, couplings, incidence) is built once;
 // Relinearise refreshes the numbers at the current estimate in O(edges).
+// For every edge c = (i, j, z, Omega) with error e_c = PoseEdgeError(x_i, x_j, z) (model/residuals.h) and
+// its analytic Jacobians J_e_xi, J_e_xj over (x, y, theta), chi2(x + Delta) ~ chi2(x) + 2 g^T Delta +
+// Delta^T H Delta with
+//   H_ii += J_e_xi^T Omega J_e_xi,   H_jj += J_e_xj^T Omega J_e_xj,   H_ij += J_e_xi^T Omega J_e_xj,
+//   g_i  += J_e_xi^T Omega e_c,      g_j  += J_e_xj^T Omega e_c,
+// the Gauss-Newton system (chi2's common factor 2 cancels). e_theta is wrapped to [-pi, pi), so the model
+// aims at the nearest branch of the angle. Unknowns: the non-gauge poses (Problem2D::GaugePoses() have no
+// row) in id order; an edge to a gauge pose adds to the other end's H_ii and g_i only. Either end of an
+// edge may come first.
 class PoseGraphSystem {
  public:
   explicit PoseGraphSystem(const Problem2D& problem) {

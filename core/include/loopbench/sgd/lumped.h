@@ -3,15 +3,9 @@
 // Landmark problems for pose-graph engines, as Olson et al. 2006 do it ("marginalize features, leaving only
 // the trajectory; then compute features"): the point observations are lumped into pose-to-pose
 // constraints, a pose-graph engine optimises the poses, and every point is then recomputed from the
-// optimised poses.
-//
-// Which pairs: each landmark's observers are sorted by id and each is linked to the previous observer of that
-// landmark; every linked pair (i, j) that shares at least two landmarks gets one lumped constraint built from
-// all the landmarks it shares (a single shared point does not fix a relative rotation). The relative pose
-// T_ij is the weighted least-squares alignment of the two point clouds (closed-form Procrustes start, then
-// Gauss-Newton), with the information of that fit. An observation used by several lumps would be counted
-// several times; its information is divided by the number of lumps that use it, so the lumped graph is not
-// more confident than the data. The problem's own pose-pose edges are kept as they are.
+// optimised poses. Which pose pairs get a constraint, how its relative pose and information are fitted and
+// how shared observations are divided: docs/sgd.md §1.10. The problem's own pose-pose edges are kept as
+// they are.
 
 #include "loopbench/model/problem2d.h"
 

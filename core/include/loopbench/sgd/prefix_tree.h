@@ -2,15 +2,10 @@
 
 // The O(log N) structure behind Olson's SGD (Olson, Leonard & Teller, ICRA 2006, Sec. IV-D; our own
 // derivation, docs/sgd.md §1.8). Poses p_0..p_{N-1} are prefix sums of world-frame increments
-// d_k = p_k - p_{k-1}. A constraint between a < b adds c * w_k to every increment k in (a, b], with
-// per-increment weights w_k fixed for the iteration (w_k = 1 / M_k). That changes the pose prefix sum
-//
-//   P(i) = B(i) + A(i) * Wp(i) + C(i),   Wp(i) = sum_{k <= i} w_k,
-//
-// where B are the poses at the start of the iteration and A, C are point-queried range adds kept in one
-// Fenwick tree (both parts and all three dimensions share a node, so one walk serves them all):
-//   add at l = a+1:  A += c,  C -= c * Wp(a);   add at b+1:  A -= c,  C += c * Wp(b).
-// Both the update and the query of one pose are O(log N).
+// d_k = p_k - p_{k-1}; a constraint between a < b adds c * w_k to every increment k in (a, b], with weights
+// w_k = 1 / M_k fixed for the iteration. The pose prefix sum is P(i) = B(i) + A(i) * Wp(i) + C(i) with
+// Wp(i) = sum_{k <= i} w_k and A, C point-queried range adds in one Fenwick tree shared by all three
+// dimensions. Both the update and the query of one pose are O(log N).
 
 #include <array>
 #include <vector>
