@@ -1,24 +1,10 @@
 #pragma once
 
-// Renderer on Mesa's off-screen OSMesa (llvmpipe, no X or DISPLAY needed). Debian 12 ships Mesa 22.3.6;
-// OSMesa was removed upstream in Mesa 25.1, which is why callers see only the Renderer interface.
-//
-// - One OSMesa context per process, created on first use (a function-local static) and never destroyed:
-//   linking libOSMesa (and so LLVM 15) adds ~0.07 s to process start, and the first image ~0.1 s more
-//   (llvmpipe compiling its shaders, first touch of the buffers). Renderers are cheap; make as many as you
-//   like. The colour buffer is kept between images (it only grows).
-// - Compatibility profile (4.5 on llvmpipe) with fixed-function drawing (client vertex arrays). Antialiased
-//   by 2x2 supersampling: drawn at twice the size (widths and dot sizes doubled, GL_POINT_SMOOTH for round
-//   dots) and box-filtered down on the CPU. Images wider or taller than 8192 are drawn at 1x, aliased.
-//   (4x MSAA into a framebuffer object was tried: square dots, and a first-frame blit shader compile.)
-// - Begin and the Draw calls only record; Finish makes the context current, draws everything, reads the
-//   pixels back, flips the rows (OSMesa's are bottom-up) and releases the context, all under one process-wide
-//   mutex. So renderers may be used from several threads, one image at a time.
-// - llvmpipe's worker threads: when LP_NUM_THREADS is unset at the first context, it is set to 1. Maps
-//   are light on fill: on the 2-core CI machines one worker was ~8% faster than two for a 1024x1024 map
-//   and the same at 4096x4096, and it leaves the other core to the caller. Set it beforehand to choose.
-// - Same input, same Mesa and LLVM build: same pixels. Across Mesa versions pixels may differ slightly, so
-//   tests compare pixel statistics, not bytes.
+// Renderer on Mesa's off-screen OSMesa (llvmpipe, no X or DISPLAY needed); OSMesa was removed upstream in
+// Mesa 25.1, which is why callers see only the Renderer interface. One context per process, made on first
+// use and never destroyed; renderers are cheap. 2x2 supersampled (1x, aliased, above 8192 pixels). Sets
+// LP_NUM_THREADS=1 when it is unset at the first context. Same input, same Mesa and LLVM build: same pixels.
+// Context, antialiasing, threads and timings: docs/figures.md §The map renderer (OSMesa).
 
 #include <string>
 #include <vector>
@@ -27,6 +13,8 @@
 
 namespace loopbench {
 
+// Begin and the Draw calls only record; Finish draws, reads back and flips the rows under one process-wide
+// mutex, so renderers may be used from several threads, one image at a time.
 class OsmesaRenderer : public Renderer {
  public:
   OsmesaRenderer() = default;

@@ -1,22 +1,9 @@
 #pragma once
 
-// What a 2-D world map shows, and how it is drawn. Every element has a fixed colour, so that maps from
-// different runs, engines and papers read the same way:
-//
-//   element               colour        RGB            default size (px)
-//   background            white         255 255 255
-//   walls                 dark grey      64  64  64    3.0 wide
-//   doors                 tan           210 180 140    3.0 wide
-//   odometry edges        light blue    158 202 225    3.0 wide (under the trajectory, as a halo)
-//   loop closures         orange        255 127  14    1.0 wide
-//   true trajectory       light green   152 223 138    1.5 wide
-//   trajectory            blue           31 119 180    1.5 wide
-//   covariance ellipses   purple        148 103 189    1.0 wide, 1 sigma
-//   landmark truth        green          44 160  44    5.0 dots
-//   landmark estimates    red           214  39  40    4.0 dots
-//   scale bar             black           0   0   0    2.0 wide, bottom left, ticks at 0, 1/2, 1
-//
-// Drawn bottom to top in that order. The caption is not drawn (no font dependency); see renderer.h.
+// What a 2-D world map shows, and how it is drawn. Every element has a fixed colour (palette below), so that
+// maps from different runs, engines and papers read the same way; elements are drawn bottom to top in the
+// palette's order. Colours and default sizes: docs/figures.md §Map colours and sizes. The caption is not
+// drawn (no font dependency); see renderer.h.
 
 #include <map>
 #include <optional>
