@@ -1,16 +1,8 @@
-// The treemap backend alone (treemap/backend.h), on a random sparse linear problem with locality, as a
-// SLAM problem has: a weak prior leaf per scalar variable plus measurement leaves of 1-5 rows over 1-4
-// variables within +-4 of a centre (the shape of tests/treemap_backend_test.cc's RandomProblem, drawn with
-// loopbench::Random so that it is the same on every standard library).
-//
-//   BM_TreemapBuild:        AddLeaf for every leaf, Update (a QR per node) and a full Estimate.
-//   BM_TreemapStep:         one incremental step on the built tree: AddLeaf of a measurement in the middle
-//                           of the variable range, Update, and Estimate of that leaf's variables only.
-//   BM_TreemapFullEstimate: Estimate of every variable on an up-to-date tree (back-substitution only).
-//
-// Counters come from one untimed run: qr_count and back_substitutions deltas (node updates), leaves,
-// height, largest_node, the tree's memory_bytes and the run's heap allocations. Only AddLeaf, Update,
-// Estimate and stats are used, so the benchmark keeps working while the backend grows.
+// The treemap backend alone (treemap/backend.h), on a random sparse linear problem with the locality of a
+// SLAM problem, drawn with loopbench::Random: BM_TreemapBuild (AddLeaf for every leaf, Update, a full
+// Estimate), BM_TreemapStep (one leaf added in the middle, Update, Estimate of its variables) and
+// BM_TreemapFullEstimate (back-substitution on an up-to-date tree). Counters come from one untimed run.
+// The problem's shape and the counters: docs/performance.md §perf_suite.
 
 #include <benchmark/benchmark.h>
 

@@ -3,17 +3,8 @@
 // experiments/million_loop: treemap on the million-landmark loop (docs/treemap.md §3b; sim/million.h), the
 // original's run F. The world is streamed into the 2-D landmark driver one step at a time, as the robot
 // would see it: per-story selective estimate every step, poses marginalised, sparsification on, a full
-// estimate (every landmark) at waypoints and elevators.
-//
-// Writes under out_dir:
-//   million_loop.json  provenance, options, world counts beside the original's, one row per `block` steps
-//                      as columns ("blocks": {"step": [...], ...}; times in ms to the microsecond: slowest
-//                      step and its parts, the parts' means, worst-case cost, n, m, p, leaves, peak RSS),
-//                      the full estimates at waypoints, engine memory walks, the loop-closure events (the
-//                      final one named with its time), totals, and (ceres_check) the comparison with Ceres.
-//   million_loop.partial.json  the same, so far, every checkpoint_seconds during the run ("partial": true).
-//   start_{before,after}.{json,png}: the start story's landmark estimates beside their truth just before
-//                      the final loop closes and after the run, drawn over the floor plan (figure (c)).
+// estimate (every landmark) at waypoints and elevators. The files it writes are listed at Run() below; the
+// reference run: results/million_loop/README.md.
 // The Options struct is the experiment's whole configuration and is echoed into the JSON.
 
 #include <cstdint>
@@ -61,6 +52,15 @@ struct Result {
   bool check_passed = true;
 };
 
+// Writes under out_dir:
+//   million_loop.json  provenance, options, world counts beside the original's, one row per `block` steps
+//                      as columns ("blocks": {"step": [...], ...}; times in ms to the microsecond: slowest
+//                      step and its parts, the parts' means, worst-case cost, n, m, p, leaves, peak RSS),
+//                      the full estimates at waypoints, engine memory walks, the loop-closure events (the
+//                      final one named with its time), totals, and (ceres_check) the comparison with Ceres.
+//   million_loop.partial.json  the same so far, every checkpoint_seconds during the run ("partial": true).
+//   start_{before,after}.{json,png}  the start story's landmark estimates beside their truth just before
+//                      the final loop closes and after the run, drawn over the floor plan (figure (c)).
 // Throws std::invalid_argument on invalid options, std::runtime_error on I/O errors.
 Result Run(const Options& options);
 
