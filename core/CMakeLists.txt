@@ -14,6 +14,7 @@ add_library(loopbench_core STATIC
   src/sgd/prefix_tree.cc
   src/sgd/lumped.cc
   src/treemap/backend.cc
+  src/treemap/backend_public.cc
   src/treemap/backend_solve.cc
   src/treemap/backend_optimize.cc
   src/treemap/backend_join.cc

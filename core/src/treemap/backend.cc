@@ -1,9 +1,9 @@
-#include "loopbench/treemap/backend.h"
-
 #include <algorithm>
 #include <iterator>
 #include <stdexcept>
 #include <string>
+
+#include "treemap/backend_internal.h"
 
 namespace loopbench {
 namespace {
@@ -36,9 +36,7 @@ int PassedCount(const std::vector<std::pair<int, int>>& passed, int variable) {
 
 }  // namespace
 
-Treemap::Treemap(const TreemapOptions& options) : options_(options) {}
-
-int Treemap::NewNode() {
+int Treemap::Impl::NewNode() {
   if (!free_nodes_.empty()) {
     const int n = free_nodes_.back();
     free_nodes_.pop_back();
@@ -50,12 +48,12 @@ int Treemap::NewNode() {
   return static_cast<int>(nodes_.size()) - 1;
 }
 
-void Treemap::FreeNode(int node) {
+void Treemap::Impl::FreeNode(int node) {
   nodes_[node] = Node{};
   free_nodes_.push_back(node);
 }
 
-void Treemap::EnsureVariable(int variable) {
+void Treemap::Impl::EnsureVariable(int variable) {
   if (variable >= static_cast<int>(total_.size())) {
     total_.resize(variable + 1, 0);
     elim_node_.resize(variable + 1, -1);
@@ -65,7 +63,7 @@ void Treemap::EnsureVariable(int variable) {
 
 // Clears both flags on `node` and on its ancestors up to the first one already dirty (invariant: a dirty
 // node's ancestors are dirty).
-void Treemap::Invalidate(int node) {
+void Treemap::Impl::Invalidate(int node) {
   if (node < 0) return;
   nodes_[node].lists_valid = nodes_[node].factor_valid = false;
   for (int p = nodes_[node].parent; p >= 0 && (nodes_[p].lists_valid || nodes_[p].factor_valid);
@@ -75,7 +73,7 @@ void Treemap::Invalidate(int node) {
 }
 
 // Pairs the new leaf with a sibling chosen by Options::insertion under a new parent (docs/treemap.md §1.7).
-void Treemap::Insert(int leaf_node) {
+void Treemap::Impl::Insert(int leaf_node) {
   nodes_[leaf_node].leaf_count = 1;
   if (root_ < 0) {
     root_ = leaf_node;
@@ -106,7 +104,7 @@ void Treemap::Insert(int leaf_node) {
 }
 
 // Unlinks a leaf; its sibling takes the parent's place and the parent is freed.
-void Treemap::Detach(int leaf_node) {
+void Treemap::Impl::Detach(int leaf_node) {
   const int parent = nodes_[leaf_node].parent;
   if (parent < 0) {
     root_ = -1;
@@ -127,7 +125,7 @@ void Treemap::Detach(int leaf_node) {
 
 // A variable lost the user `leaf` (still linked, lists still as before the change): starting from its old
 // elimination node, follow the child whose subtree still holds all new_total users (docs/treemap.md §1.6).
-int Treemap::DescendToElimination(int variable, int from, int new_total) const {
+int Treemap::Impl::DescendToElimination(int variable, int from, int new_total) const {
   int node = from;
   for (bool moved = true; moved && !nodes_[node].IsLeaf();) {
     moved = false;
@@ -145,8 +143,8 @@ int Treemap::DescendToElimination(int variable, int from, int new_total) const {
 
 // Reference counts and dirty paths for a leaf whose variable set goes from old_vars to new_vars
 // (docs/treemap.md §1.6). Must run while every node's lists are valid.
-void Treemap::ChangeVariables(int leaf_node, const std::vector<int>& old_vars,
-                              const std::vector<int>& new_vars) {
+void Treemap::Impl::ChangeVariables(int leaf_node, const std::vector<int>& old_vars,
+                                    const std::vector<int>& new_vars) {
   const std::vector<int> before = Sorted(old_vars), after = Sorted(new_vars);
   std::vector<int> removed, added;
   std::set_difference(before.begin(), before.end(), after.begin(), after.end(), std::back_inserter(removed));
@@ -173,7 +171,7 @@ void Treemap::ChangeVariables(int leaf_node, const std::vector<int>& old_vars,
   Invalidate(leaf_node);
 }
 
-int Treemap::AddLeaf(TreemapLeaf leaf) {
+int Treemap::Impl::AddLeaf(TreemapLeaf leaf) {
   CheckLeaf(leaf);
   const int node = NewNode();
   const int id = static_cast<int>(leaf_node_.size());
@@ -191,7 +189,7 @@ int Treemap::AddLeaf(TreemapLeaf leaf) {
   return id;
 }
 
-void Treemap::UpdateLeaf(int id, TreemapLeaf leaf) {
+void Treemap::Impl::UpdateLeaf(int id, TreemapLeaf leaf) {
   CheckLeaf(leaf);
   const int node = LeafNode(id);
   if (node < 0) throw std::out_of_range("treemap: no leaf " + std::to_string(id));
@@ -200,7 +198,7 @@ void Treemap::UpdateLeaf(int id, TreemapLeaf leaf) {
   RefreshLists();
 }
 
-void Treemap::RemoveLeaf(int id) {
+void Treemap::Impl::RemoveLeaf(int id) {
   const int node = LeafNode(id);
   if (node < 0) throw std::out_of_range("treemap: no leaf " + std::to_string(id));
   ChangeVariables(node, nodes_[node].leaf.variables, {});
@@ -214,7 +212,7 @@ void Treemap::RemoveLeaf(int id) {
 // Dirty nodes (flag `valid` clear) into *order, with every node after its descendants. The dirty set is
 // closed towards the root, so a pre-order walk that only enters dirty children finds all of it. The caller
 // owns *order (a member scratch: the optimiser calls this twice per tentative move).
-void Treemap::DirtyPostOrder(bool Node::*valid, int from, std::vector<int>* order) {
+void Treemap::Impl::DirtyPostOrder(bool Node::*valid, int from, std::vector<int>* order) {
   order->clear();
   std::vector<int>& stack = scratch_stack_;
   stack.clear();
@@ -231,14 +229,14 @@ void Treemap::DirtyPostOrder(bool Node::*valid, int from, std::vector<int>* orde
   std::reverse(order->begin(), order->end());
 }
 
-void Treemap::RefreshLists() {
+void Treemap::Impl::RefreshLists() {
   DirtyPostOrder(&Node::lists_valid, scope_ >= 0 ? scope_ : root_, &scratch_order_);
   for (int n : scratch_order_) ComputeLists(n);
 }
 
 // docs/treemap.md §1.3: sum the children's (or the leaf's) counts; a variable whose count reaches its total
 // is eliminated here, in order of first appearance; the rest is passed up in id order.
-void Treemap::ComputeLists(int node) {
+void Treemap::Impl::ComputeLists(int node) {
   Node& n = nodes_[node];
   if (saving_) {
     if (saved_count_ == saved_.size()) saved_.emplace_back();
@@ -309,7 +307,7 @@ void Treemap::ComputeLists(int node) {
   if (!evaluating_) Enqueue(node);
 }
 
-TreemapStats Treemap::stats() const {
+TreemapStats Treemap::Impl::stats() const {
   TreemapStats s;
   s.leaves = leaves_;
   s.qr_count = qr_count_;
@@ -321,8 +319,8 @@ TreemapStats Treemap::stats() const {
   s.joins = joins_;
   s.marginalized = marginalized_;
   s.sparsified = sparsified_;
-  s.memory_bytes = sizeof(Treemap) + (sizeof(int) * 2 + 1) * total_.size() + sizeof(int) * leaf_node_.size() +
-                   sizeof(Node) * free_nodes_.size();
+  s.memory_bytes = sizeof(Treemap) + sizeof(Impl) + (sizeof(int) * 2 + 1) * total_.size() +
+                   sizeof(int) * leaf_node_.size() + sizeof(Node) * free_nodes_.size();
   std::vector<std::pair<int, int>> stack;
   if (root_ >= 0) stack.emplace_back(root_, 0);
   while (!stack.empty()) {
@@ -344,7 +342,7 @@ TreemapStats Treemap::stats() const {
   return s;
 }
 
-std::vector<int> Treemap::LeafIds() const {
+std::vector<int> Treemap::Impl::LeafIds() const {
   std::vector<int> ids;
   for (int id = 0; id < static_cast<int>(leaf_node_.size()); ++id) {
     if (leaf_node_[id] >= 0) ids.push_back(id);
@@ -353,7 +351,7 @@ std::vector<int> Treemap::LeafIds() const {
 }
 
 // The users of a variable all lie below its elimination node, in the subtrees that pass it up.
-std::vector<int> Treemap::LeavesUsing(int variable) const {
+std::vector<int> Treemap::Impl::LeavesUsing(int variable) const {
   std::vector<int> ids, stack;
   if (UseCount(variable) > 0) stack.push_back(elim_node_[variable]);
   while (!stack.empty()) {
@@ -371,33 +369,33 @@ std::vector<int> Treemap::LeavesUsing(int variable) const {
   return ids;
 }
 
-bool Treemap::HasLeaf(int id) const { return LeafNode(id) >= 0; }
+bool Treemap::Impl::HasLeaf(int id) const { return LeafNode(id) >= 0; }
 
-const TreemapLeaf& Treemap::leaf(int id) const {
+const TreemapLeaf& Treemap::Impl::leaf(int id) const {
   const int node = LeafNode(id);
   if (node < 0) throw std::out_of_range("treemap: no leaf " + std::to_string(id));
   return nodes_[node].leaf;
 }
 
-int Treemap::UseCount(int variable) const {
+int Treemap::Impl::UseCount(int variable) const {
   return variable >= 0 && variable < static_cast<int>(total_.size()) ? total_[variable] : 0;
 }
 
-int Treemap::LeafNode(int leaf_id) const {
+int Treemap::Impl::LeafNode(int leaf_id) const {
   return leaf_id >= 0 && leaf_id < static_cast<int>(leaf_node_.size()) ? leaf_node_[leaf_id] : -1;
 }
 
-int Treemap::Parent(int node) const { return nodes_.at(node).parent; }
+int Treemap::Impl::Parent(int node) const { return nodes_.at(node).parent; }
 
-std::pair<int, int> Treemap::Children(int node) const {
+std::pair<int, int> Treemap::Impl::Children(int node) const {
   return {nodes_.at(node).child[0], nodes_.at(node).child[1]};
 }
 
-int Treemap::EliminationNode(int variable) const {
+int Treemap::Impl::EliminationNode(int variable) const {
   return UseCount(variable) > 0 ? elim_node_[variable] : -1;
 }
 
-int Treemap::Depth(int node) const {
+int Treemap::Impl::Depth(int node) const {
   int depth = 0;
   for (int p = nodes_.at(node).parent; p >= 0; p = nodes_[p].parent) ++depth;
   return depth;

@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "loopbench/treemap/backend.h"
+#include "treemap/backend_internal.h"
 
 namespace loopbench {
 namespace {
@@ -40,7 +40,7 @@ TreemapLeaf Marginalize(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, cons
 }  // namespace
 
 // Frees every node of node's subtree and puts a new leaf in its place.
-int Treemap::ReplaceByLeaf(int node, TreemapLeaf leaf) {
+int Treemap::Impl::ReplaceByLeaf(int node, TreemapLeaf leaf) {
   const int parent = nodes_[node].parent;
   const int side = parent >= 0 && nodes_[parent].child[1] == node ? 1 : 0;
   const int removed_leaves = nodes_[node].leaf_count;
@@ -69,7 +69,7 @@ int Treemap::ReplaceByLeaf(int node, TreemapLeaf leaf) {
   return id;
 }
 
-int Treemap::JoinSubtree(int node) {
+int Treemap::Impl::JoinSubtree(int node) {
   if (node < 0 || node >= static_cast<int>(nodes_.size()) || nodes_[node].leaf_count == 0) {
     throw std::invalid_argument("treemap: JoinSubtree of a node that does not exist");
   }
@@ -140,7 +140,7 @@ int Treemap::JoinSubtree(int node) {
   return ReplaceByLeaf(node, std::move(joined));
 }
 
-void Treemap::SparsifyOut(const std::vector<int>& variables) {
+void Treemap::Impl::SparsifyOut(const std::vector<int>& variables) {
   std::vector<int> split = variables;
   std::sort(split.begin(), split.end());
   split.erase(std::unique(split.begin(), split.end()), split.end());

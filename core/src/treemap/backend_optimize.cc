@@ -18,7 +18,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "loopbench/treemap/backend.h"
+#include "treemap/backend_internal.h"
 
 namespace loopbench {
 namespace {
@@ -45,24 +45,24 @@ int SharedCount(const std::vector<std::pair<int, int>>& a, const std::vector<std
 
 }  // namespace
 
-void Treemap::SetMarginalizable(int variable) {
+void Treemap::Impl::SetMarginalizable(int variable) {
   if (variable < 0) throw std::invalid_argument("treemap: negative variable id");
   EnsureVariable(variable);
   marginalizable_[variable] = 1;
 }
 
-void Treemap::SetIntegrable(int leaf_id, bool integrable) {
+void Treemap::Impl::SetIntegrable(int leaf_id, bool integrable) {
   const int node = LeafNode(leaf_id);
   if (node < 0) throw std::out_of_range("treemap: no leaf " + std::to_string(leaf_id));
   nodes_[node].integrable = integrable;
 }
 
-double Treemap::WorstCaseCost(int node) const {
+double Treemap::Impl::WorstCaseCost(int node) const {
   if (node < 0) node = root_;
   return node < 0 ? 0.0 : nodes_.at(node).worst_cost;
 }
 
-void Treemap::Enqueue(int node) {
+void Treemap::Impl::Enqueue(int node) {
   Node& n = nodes_[node];
   if (n.IsLeaf() || n.queued) return;
   n.queued = true;
@@ -70,7 +70,7 @@ void Treemap::Enqueue(int node) {
 }
 
 // Clears the bookkeeping flag of `node` and its ancestors up to scope_ (the factors are left alone).
-void Treemap::InvalidateLists(int node) {
+void Treemap::Impl::InvalidateLists(int node) {
   for (int p = node; p >= 0; p = nodes_[p].parent) {
     if (!nodes_[p].lists_valid && p != node) break;
     nodes_[p].lists_valid = false;
@@ -78,7 +78,7 @@ void Treemap::InvalidateLists(int node) {
   }
 }
 
-void Treemap::Link(int parent, int side, int child) {
+void Treemap::Impl::Link(int parent, int side, int child) {
   nodes_[child].parent = parent;
   if (parent < 0) {
     root_ = child;
@@ -87,13 +87,13 @@ void Treemap::Link(int parent, int side, int child) {
   }
 }
 
-void Treemap::AddLeafCount(int from, int delta) {
+void Treemap::Impl::AddLeafCount(int from, int delta) {
   for (int g = from; g >= 0; g = nodes_[g].parent) nodes_[g].leaf_count += delta;
 }
 
 // Takes s out with its parent p (s's sibling takes p's place) and re-inserts p above d: p's children
 // become (d, s).
-Treemap::Move Treemap::MoveSubtree(int s, int d) {
+Treemap::Impl::Move Treemap::Impl::MoveSubtree(int s, int d) {
   Move m;
   m.s = s;
   m.p = nodes_[s].parent;
@@ -117,7 +117,7 @@ Treemap::Move Treemap::MoveSubtree(int s, int d) {
   return m;
 }
 
-void Treemap::UndoMove(const Move& m) {
+void Treemap::Impl::UndoMove(const Move& m) {
   const int p = m.p;
   const int d = nodes_[p].child[0] == m.s ? nodes_[p].child[1] : nodes_[p].child[0];
   const int dg = nodes_[p].parent;
@@ -135,7 +135,7 @@ void Treemap::UndoMove(const Move& m) {
 }
 
 // RefreshLists() for a tentative move, keeping the lists it overwrites for RestoreLists().
-void Treemap::RefreshListsSaving() {
+void Treemap::Impl::RefreshListsSaving() {
   saved_count_ = 0;
   saving_ = true;
   RefreshLists();
@@ -147,7 +147,7 @@ void Treemap::RefreshListsSaving() {
 // Variables eliminated there point at them again; nodes a move leaves alone never change their lists.
 // A restore is counted and charged to the budget as the recomputation it replaces, so the optimiser
 // takes the same decisions as when it recomputed; only the merging is saved (about half its list work).
-void Treemap::RestoreLists() {
+void Treemap::Impl::RestoreLists() {
   for (size_t k = 0; k < saved_count_; ++k) {
     SavedLists& saved = saved_[k];
     Node& n = nodes_[saved.node];
@@ -167,7 +167,7 @@ void Treemap::RestoreLists() {
 }
 
 // The worst-case cost of `lca` if s moved above d (the tree is left as it was).
-double Treemap::TryMove(int s, int d, int lca) {
+double Treemap::Impl::TryMove(int s, int d, int lca) {
   const Move m = MoveSubtree(s, d);
   RefreshListsSaving();
   const double cost = nodes_[lca].worst_cost;
@@ -177,7 +177,7 @@ double Treemap::TryMove(int s, int d, int lca) {
 }
 
 // The best move inside lca's subtree (§1.8); false when there is no candidate at all.
-bool Treemap::BestMove(int lca, int* best_s, int* best_d, double* best_cost) {
+bool Treemap::Impl::BestMove(int lca, int* best_s, int* best_d, double* best_cost) {
   std::vector<int> subtrees;
   // lca's worst path: descend into the child with the larger worst-case cost.
   for (int n = lca, depth = 0; !nodes_[n].IsLeaf() && depth <= kSubtreeDepth; ++depth) {
@@ -218,7 +218,7 @@ bool Treemap::BestMove(int lca, int* best_s, int* best_d, double* best_cost) {
 }
 
 // §1.7: the leaf was put under a new root; move it above the best node of the old tree.
-void Treemap::PlaceNewLeaf(int leaf) {
+void Treemap::Impl::PlaceNewLeaf(int leaf) {
   const int parent = nodes_[leaf].parent;
   if (parent < 0 || parent != root_) return;
   const int old_root = nodes_[parent].child[0] == leaf ? nodes_[parent].child[1] : nodes_[parent].child[0];
@@ -251,7 +251,7 @@ void Treemap::PlaceNewLeaf(int leaf) {
 
 // One Kernighan-Lin run (§1.8): greedily apply the best move even when it does not improve, up to
 // max_unsuccessful_moves of those; keep the sequence as soon as lca's worst-case cost drops, else undo it.
-bool Treemap::KlRun(int lca) {
+bool Treemap::Impl::KlRun(int lca) {
   ++kl_runs_;
   const double start = nodes_[lca].worst_cost;
   scope_ = lca;
@@ -300,7 +300,7 @@ bool Treemap::KlRun(int lca) {
 // alone as the measure, leaves grew a few private landmarks per join, into leaves of over 100 variables
 // whose landmarks, once seen again, are all passed up (the million loop's 0.56 -> 1.29 ms worst-case
 // cost jump at step 432,399 was such a leaf: 109 variables).
-bool Treemap::TryJoin(int node) {
+bool Treemap::Impl::TryJoin(int node) {
   const Node& n = nodes_[node];
   if (n.IsLeaf()) return false;
   int larger = 0;
@@ -318,7 +318,7 @@ bool Treemap::TryJoin(int node) {
   return true;
 }
 
-void Treemap::Optimize() {
+void Treemap::Impl::Optimize() {
   const double start = bookkeeping_spent_;
   const double budget = options_.budget_factor * WorstCaseCost();
   std::vector<int> finished;
@@ -333,7 +333,7 @@ void Treemap::Optimize() {
       for (int v : nodes_[n].eliminated) finished.push_back(v);
     }
   }
-  if (options_.sparsification && !finished.empty()) options_.sparsification(*this, finished);
+  if (options_.sparsification && !finished.empty()) options_.sparsification(*owner_, finished);
 }
 
 }  // namespace loopbench

@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "loopbench/treemap/backend.h"
+#include "treemap/backend_internal.h"
 
 namespace loopbench {
 namespace {
@@ -19,7 +19,7 @@ constexpr double kRankTolerance = 1e-12;
 
 }  // namespace
 
-void Treemap::PackedUpper::Assign(const Eigen::Ref<const Eigen::MatrixXd>& m) {
+void Treemap::Impl::PackedUpper::Assign(const Eigen::Ref<const Eigen::MatrixXd>& m) {
   rows = static_cast<int>(m.rows());
   cols = static_cast<int>(m.cols());
   // Exactly the size needed, reallocated when it changes (as an Eigen matrix is): a vector's spare
@@ -31,13 +31,13 @@ void Treemap::PackedUpper::Assign(const Eigen::Ref<const Eigen::MatrixXd>& m) {
   }
 }
 
-void Treemap::Update() {
+void Treemap::Impl::Update() {
   DirtyPostOrder(&Node::factor_valid, root_, &scratch_order_);
   for (int n : scratch_order_) Factorize(n);
 }
 
 // docs/treemap.md §1.4: stack, order eliminated-then-passed, unpivoted Householder QR, split.
-void Treemap::Factorize(int node) {
+void Treemap::Impl::Factorize(int node) {
   Node& n = nodes_[node];
   const int ne = static_cast<int>(n.eliminated.size());
   const int np = static_cast<int>(n.passed.size());
@@ -93,7 +93,7 @@ void Treemap::Factorize(int node) {
 
 // docs/treemap.md §1.5: x_e = R_ee^-1 (d_e - R_ep x_p), with x_p already set by the ancestors. `rhs` is the
 // caller's scratch (grown as needed), so the walk over thousands of nodes allocates nothing.
-void Treemap::BackSubstitute(int node, Eigen::VectorXd* x, std::vector<double>* rhs) const {
+void Treemap::Impl::BackSubstitute(int node, Eigen::VectorXd* x, std::vector<double>* rhs) const {
   const Node& n = nodes_[node];
   const int ne = static_cast<int>(n.eliminated.size());
   if (ne == 0) return;
@@ -138,7 +138,7 @@ void Treemap::BackSubstitute(int node, Eigen::VectorXd* x, std::vector<double>* 
   for (int i = 0; i < ne; ++i) (*x)[n.eliminated[i]] = xe[i];
 }
 
-Eigen::VectorXd Treemap::Estimate() {
+Eigen::VectorXd Treemap::Impl::Estimate() {
   Update();
   Eigen::VectorXd x = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(total_.size()),
                                                 std::numeric_limits<double>::quiet_NaN());
@@ -155,7 +155,7 @@ Eigen::VectorXd Treemap::Estimate() {
   return x;
 }
 
-std::vector<double> Treemap::Estimate(const std::vector<int>& variables) {
+std::vector<double> Treemap::Impl::Estimate(const std::vector<int>& variables) {
   for (int v : variables) {
     if (UseCount(v) == 0) throw std::out_of_range("treemap: no leaf uses variable " + std::to_string(v));
   }
@@ -202,7 +202,7 @@ std::vector<double> Treemap::Estimate(const std::vector<int>& variables) {
   return result;
 }
 
-double Treemap::MinimumCost() {
+double Treemap::Impl::MinimumCost() {
   Update();
   if (root_ < 0) return 0.0;
   double sum = 0.0;

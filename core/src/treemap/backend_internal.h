@@ -1,0 +1,164 @@
+#pragma once
+
+// Treemap's internals behind loopbench/treemap/backend.h (pimpl): the nodes with their lists and factors,
+// the optimiser's state and the scratch space. Treemap forwards every public call to the method of the same
+// name here (backend_public.cc); backend.h documents them. Only core/src/treemap/backend*.cc include this.
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <utility>
+#include <vector>
+
+#include "loopbench/treemap/backend.h"
+
+namespace loopbench {
+
+class Treemap::Impl {
+ public:
+  // owner: the Treemap handed to Options::sparsification (kept current by Treemap's copies and moves).
+  Impl(const TreemapOptions& options, Treemap* owner) : options_(options), owner_(owner) {}
+  void set_owner(Treemap* owner) { owner_ = owner; }
+
+  int AddLeaf(TreemapLeaf leaf);
+  void UpdateLeaf(int id, TreemapLeaf leaf);
+  void RemoveLeaf(int id);
+  void SetMarginalizable(int variable);
+  void SetIntegrable(int leaf_id, bool integrable);
+  int JoinSubtree(int node);
+  void SparsifyOut(const std::vector<int>& variables);
+  void Optimize();
+  void Update();
+  Eigen::VectorXd Estimate();
+  std::vector<double> Estimate(const std::vector<int>& variables);
+  double MinimumCost();
+
+  TreemapStats stats() const;
+  int leaf_count() const { return leaves_; }
+  bool HasLeaf(int id) const;
+  const TreemapLeaf& leaf(int id) const;
+  int UseCount(int variable) const;
+  int root() const { return root_; }
+  int LeafNode(int leaf_id) const;
+  int Parent(int node) const;
+  std::pair<int, int> Children(int node) const;
+  int EliminationNode(int variable) const;
+  int Depth(int node) const;
+  std::vector<int> LeafIds() const;
+  std::vector<int> LeavesUsing(int variable) const;
+  double WorstCaseCost(int node = -1) const;
+
+ private:
+  // An upper-trapezoidal matrix (entries below the diagonal zero) stored row by row from the diagonal on:
+  // row i holds columns i .. cols - 1. Half the memory of a dense triangle.
+  struct PackedUpper {
+    int rows = 0, cols = 0;
+    std::vector<double> values;
+    // (i, j) for j >= i.
+    const double* Row(int i) const { return values.data() + Offset(i) - i; }
+    double* Row(int i) { return values.data() + Offset(i) - i; }
+    std::size_t Offset(int i) const {
+      return static_cast<std::size_t>(i) * static_cast<std::size_t>(cols) -
+             static_cast<std::size_t>(i) * static_cast<std::size_t>(i - 1) / 2;
+    }
+    // The upper part of m (m.rows() <= m.cols()).
+    void Assign(const Eigen::Ref<const Eigen::MatrixXd>& m);
+  };
+
+  struct Node {
+    int parent = -1;
+    int child[2] = {-1, -1};
+    int leaf_id = -1;  // >= 0 for a leaf
+    int leaf_count = 0;
+    bool integrable = true;     // leaves: CAN_BE_INTEGRATED
+    bool queued = false;        // waiting in the optimiser's FIFO (IS_OPTIMIZED clear, §1.8)
+    bool locked = false;        // moved in the current KL run (CAN_BE_MOVED clear)
+    bool lists_valid = false;   // eliminated / passed (bookkeeping, §1.3)
+    bool factor_valid = false;  // conditional / marginal (QR, §1.4)
+    TreemapLeaf leaf;
+    std::vector<int> eliminated;              // column order
+    std::vector<std::pair<int, int>> passed;  // (variable, leaf count in this subtree), sorted by id
+    int stacked_variables = 0;
+    double update_cost = 0.0;  // c(stacked_variables)
+    double worst_cost = 0.0;   // update_cost + max over the children's worst_cost (§1.3)
+    PackedUpper conditional;   // [R_ee R_ep | d_e], eliminated.size() rows when full rank
+    PackedUpper marginal;      // [R_pp | d_p] over the passed variables in sorted order
+    double scale = 0.0;        // norm of the stacked block, for the rank test
+    bool IsLeaf() const { return leaf_id >= 0; }
+  };
+
+  // A subtree move (§1.8): s and its parent p left (grand, side_p), p was re-inserted above another node.
+  struct Move {
+    int s, p, sib, side_s, grand, side_p;
+  };
+
+  int NewNode();
+  void FreeNode(int node);
+  void Insert(int leaf_node);
+  void Detach(int leaf_node);
+  void Invalidate(int node);
+  void ChangeVariables(int leaf_node, const std::vector<int>& old_vars, const std::vector<int>& new_vars);
+  int DescendToElimination(int variable, int from, int new_total) const;
+  void DirtyPostOrder(bool Node::*valid, int from, std::vector<int>* order);
+  void RefreshLists();
+  void ComputeLists(int node);
+  void Factorize(int node);
+  void InvalidateLists(int node);
+  Move MoveSubtree(int s, int d);
+  void UndoMove(const Move& m);
+  void Link(int parent, int side, int child);
+  void AddLeafCount(int from, int delta);
+  double TryMove(int s, int d, int lca);
+  void RefreshListsSaving();
+  void RestoreLists();
+  bool BestMove(int lca, int* s, int* d, double* cost);
+  void PlaceNewLeaf(int leaf_node);
+  bool KlRun(int lca);
+  bool TryJoin(int node);
+  int ReplaceByLeaf(int node, TreemapLeaf leaf);
+  void Enqueue(int node);
+  void BackSubstitute(int node, Eigen::VectorXd* x, std::vector<double>* rhs) const;
+  void EnsureVariable(int variable);
+
+  TreemapOptions options_;
+  std::vector<Node> nodes_;
+  std::vector<int> free_nodes_;
+  int root_ = -1;
+  int leaves_ = 0;
+  std::vector<int> leaf_node_;           // leaf id -> node index, -1 once removed
+  std::vector<int> total_;               // variable -> number of leaves using it
+  std::vector<int> elim_node_;           // variable -> node that eliminates it
+  std::vector<char> marginalizable_;     // variable -> may be dropped by a join
+  std::vector<char> mark_;               // per-node scratch, all zero between calls
+  std::deque<int> queue_;                // nodes to optimise, FIFO
+  std::vector<int> touched_;             // nodes whose lists were recomputed while recording_
+  Eigen::VectorXd scratch_;              // selective Estimate()'s back-substitution values
+  std::vector<int> scratch_eliminated_;  // ComputeLists: eliminated variables only the second child passes
+  std::vector<int> scratch_column_;      // Factorize, JoinSubtree: column of each variable, -1 between calls
+  std::vector<int> scratch_order_;       // Update, RefreshLists: the dirty nodes, children first
+  std::vector<int> scratch_stack_;       // DirtyPostOrder's walk
+  // A tentative move's overwritten lists (ComputeLists swaps them out while saving_), put back by
+  // RestoreLists() when the move is undone instead of being recomputed. Entries are reused across moves.
+  struct SavedLists {
+    int node = -1;
+    std::vector<int> eliminated;
+    std::vector<std::pair<int, int>> passed;
+    int stacked_variables = 0;
+    double update_cost = 0.0, worst_cost = 0.0;
+  };
+  std::vector<SavedLists> saved_;
+  size_t saved_count_ = 0;
+  bool saving_ = false;
+  bool recording_ = false;
+  bool evaluating_ = false;  // tentative moves: no queueing
+  int scope_ = -1;           // during a KL run: its lca, above which bookkeeping is left alone
+  std::int64_t list_updates_ = 0;
+  double bookkeeping_spent_ = 0.0;  // modelled seconds of list recomputation since construction
+  std::int64_t kl_runs_ = 0, moves_ = 0, joins_ = 0, marginalized_ = 0, sparsified_ = 0;
+  std::int64_t qr_count_ = 0;
+  std::int64_t back_substitutions_ = 0;
+  Treemap* owner_;
+};
+
+}  // namespace loopbench
