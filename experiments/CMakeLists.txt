@@ -1,3 +1,4 @@
+add_subdirectory(common)
 add_subdirectory(olson2006)
 add_subdirectory(figures)
 add_subdirectory(treemap_building)

@@ -11,7 +11,7 @@ add_library(loopbench_plots STATIC
   src/png.cc
   src/floor_plan.cc
   src/frames.cc
-  src/treemap_frames.cc
+  src/growing_map_frames.cc
 )
 add_library(loopbench::plots ALIAS loopbench_plots)
 target_include_directories(loopbench_plots PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -64,10 +64,15 @@ target_compile_definitions(frames_test PRIVATE LOOPBENCH_CLI="$<TARGET_FILE:loop
 add_dependencies(frames_test loopbench olson2006)
 # Treemap's growing-map frames: the step observer, TreemapFrameWriter, solve and treemap_building --frames.
 loopbench_test(treemap_frames_test)
-target_link_libraries(treemap_frames_test PRIVATE loopbench::plots PNG::PNG nlohmann_json::nlohmann_json)
+target_link_libraries(treemap_frames_test PRIVATE loopbench::plots loopbench::experiments_common PNG::PNG
+                                                  nlohmann_json::nlohmann_json)
 target_compile_definitions(treemap_frames_test PRIVATE LOOPBENCH_CLI="$<TARGET_FILE:loopbench>"
                                                        LOOPBENCH_TREEMAP_BUILDING="$<TARGET_FILE:treemap_building>")
 add_dependencies(treemap_frames_test loopbench treemap_building)
+# plots/ draws any engine's map and includes no engine: they reach it through plots/map_snapshot.h.
+add_test(NAME Plots.IncludesNoEngineHeader
+         COMMAND /bin/sh -c "! grep -rnE 'include [<\"]loopbench/(treemap|sgd|relax|ekf|ceres|engine)/' plots")
+set_tests_properties(Plots.IncludesNoEngineHeader PROPERTIES WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} LABELS unit)
 # treemap_building --laps: the repeated tour and its per-lap worst-case cost.
 loopbench_test(treemap_building_laps_test)
 target_link_libraries(treemap_building_laps_test PRIVATE nlohmann_json::nlohmann_json)

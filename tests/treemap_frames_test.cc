@@ -1,13 +1,14 @@
-// Video frames of treemap's growing map: the step observer (never changes the result), TreemapFrameWriter's
-// count, scene and pixels, and `solve --engine treemap --frames` / `treemap_building --frames` run as a user
-// would.
+// Video frames of growing maps: GrowingMapFrameWriter on a hand-made snapshot (no engine), treemap's step
+// observer (never changes the result), TreemapFrameWriter's count, scene and pixels, and `solve --engine
+// treemap --frames` / `treemap_building --frames` run as a user would.
 
-#include "loopbench/plots/treemap_frames.h"
+#include "loopbench/experiments/map_snapshot.h"
 
 #include <gtest/gtest.h>
 #include <png.h>
 #include <sys/wait.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -18,6 +19,8 @@
 #include <nlohmann/json.hpp>
 
 #include "loopbench/io/g2o.h"
+#include "loopbench/model/problem2d_builder.h"
+#include "loopbench/plots/growing_map_frames.h"
 #include "loopbench/sim/small_world.h"
 #include "loopbench/treemap/solve.h"
 #include "png_read_back.h"
@@ -103,6 +106,75 @@ bool SameBits(const Problem2D& a, const Problem2D& b) {
     if (std::memcmp(a.points[j].estimate.data(), b.points[j].estimate.data(), 2 * sizeof(double)) != 0)
       return false;
   return true;
+}
+
+// Three poses in a row and one landmark: the input a hand-made snapshot indexes into.
+Problem2D ThreePoses() {
+  Problem2DBuilder b("three.g2o");
+  for (int i = 0; i < 3; ++i) b.AddPose(i, SE2(2.0 * i, 0, 0), i + 1);
+  b.AddPoint(10, Vector2(2, 2), 4);
+  b.AddEdge(0, 1, SE2(2, 0, 0), Matrix3::Identity(), 5);
+  b.AddEdge(1, 2, SE2(2, 0, 0), Matrix3::Identity(), 6);
+  b.AddEdge(2, 0, SE2(-4, 0, 0), Matrix3::Identity(), 7);
+  b.AddObservation(1, 10, Vector2(0, 2), Matrix2::Identity(), 8);
+  return std::move(b).Build();
+}
+
+TEST(GrowingMapFrameWriter, DrawsAHandMadeSnapshotWithoutAnEngine) {
+  const Problem2D problem = ThreePoses();
+  Problem2D truth = problem;
+  truth.points[0].estimate = Vector2(2, 3);
+  FrameOptions f;
+  f.dir = FreshDir("frames");
+  f.every = 2;
+  f.width = f.height = 128;
+  GrowingMapFrameWriter writer(f, problem, &truth);
+  EXPECT_FALSE(writer.Due(1));
+  EXPECT_TRUE(writer.Due(2));
+  EXPECT_TRUE(writer.Due(3));  // the last step
+
+  MapSnapshot s;
+  s.steps = 2;
+  s.poses = {{0, SE2(0, 0, 0)}, {1, SE2(2, 0.5, 0)}};
+  s.edges = {{0, 1, true}};
+  s.landmarks = {{0, Vector2(2, 2.5)}};
+  s.current_rays = {Vector2(2, 2.5)};
+  s.step_seconds = 0.002;
+  s.text = {{"leaves", "2"}};
+  const MapScene scene = writer.Scene(s);
+  EXPECT_EQ(scene.trajectory, (std::vector<Vector2>{Vector2(0, 0), Vector2(2, 0.5)}));
+  ASSERT_EQ(scene.odometry_edges.size(), 1u);
+  EXPECT_EQ(scene.odometry_edges[0].b, Vector2(2, 0.5));
+  EXPECT_TRUE(scene.loop_closures.empty());
+  EXPECT_EQ(scene.truth_trajectory.size(), 2u);  // only the poses seen so far
+  EXPECT_EQ(scene.landmarks_truth, std::vector<Vector2>{Vector2(2, 3)});
+  EXPECT_NE(scene.caption.find("step 2 of 3, 1 landmarks"), std::string::npos) << scene.caption;
+
+  writer.Write(s);
+  s.landmarks[0].estimate = Vector2::Constant(std::nan(""));  // not estimated yet: only its truth is drawn
+  s.steps = 3;
+  s.poses.push_back({2, SE2(4, 0, 0)});
+  s.edges.push_back({1, 2, true});
+  s.edges.push_back({2, 0, false});
+  EXPECT_TRUE(writer.Scene(s).landmarks.empty());
+  EXPECT_EQ(writer.Scene(s).loop_closures.size(), 1u);
+  writer.Write(s);
+  EXPECT_EQ(writer.frames(), 2);
+  const std::vector<Png> written = Frames(f.dir);
+  ASSERT_EQ(written.size(), 2u);
+  EXPECT_EQ(written[0].text.at("leaves"), "2");
+  EXPECT_EQ(written[0].text.at("pose_index"), "1");
+  EXPECT_EQ(written[1].text.at("step"), "3");
+  EXPECT_NE(written[0].text.at("Caption").find("step time 2.000 ms"), std::string::npos);
+  for (const Png& png : written) EXPECT_GE(CountNear(png, palette::kCurrentPose), 20);
+
+  MapSnapshot bad = s;
+  bad.edges.push_back({0, 3, true});  // no fourth pose in the snapshot
+  EXPECT_THROW(writer.Write(bad), std::invalid_argument);
+  bad = s;
+  bad.poses[0].index = 3;  // no fourth pose in the problem
+  EXPECT_THROW(writer.Write(bad), std::invalid_argument);
+  EXPECT_THROW(writer.Write(MapSnapshot{}), std::invalid_argument);
 }
 
 TEST(TreemapFrameWriter, WritesCeilStepsOverEveryFramesOfAGrowingPathWithoutChangingTheResult) {

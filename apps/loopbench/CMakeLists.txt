@@ -8,5 +8,6 @@ add_executable(loopbench
   generate_million_command.cc
   render_command.cc
 )
-target_link_libraries(loopbench PRIVATE loopbench::core loopbench::report loopbench::sim loopbench::plots CLI11::CLI11)
+target_link_libraries(loopbench PRIVATE loopbench::core loopbench::report loopbench::sim loopbench::plots
+                                        loopbench::experiments_common CLI11::CLI11)
 loopbench_warnings(loopbench)

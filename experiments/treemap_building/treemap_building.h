@@ -45,7 +45,7 @@ struct Options {
   bool nonlinear_optimum = true;  // Ceres' optimum from every start (off: the comparisons are skipped)
   bool fit_cost_model = true;     // time this machine's QRs and fit the cost model (recorded, not used)
   bool write_maps = false;        // also write each variant's final estimate as <variant>.g2o
-  // Video frames of each variant's growing map (plots/treemap_frames.h) into frames_dir/<variant>/, drawn
+  // Video frames of each variant's growing map (experiments/map_snapshot.h) into frames_dir/<variant>/, drawn
   // during the instrumented run, outside Step() (so neither the results nor the timed runs change).
   std::string frames_dir;  // empty: no frames
   int frames_every = 100;  // a frame every N steps and after the last

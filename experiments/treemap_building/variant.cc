@@ -13,9 +13,9 @@
 #include <nlohmann/json.hpp>
 
 #include "analysis.h"
+#include "loopbench/experiments/map_snapshot.h"
 #include "loopbench/geometry/angles.h"
 #include "loopbench/io/format.h"
-#include "loopbench/plots/treemap_frames.h"
 #include "loopbench/treemap/solve.h"
 
 namespace loopbench::treemap_building {

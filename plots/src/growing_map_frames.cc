@@ -1,4 +1,4 @@
-#include "loopbench/plots/treemap_frames.h"
+#include "loopbench/plots/growing_map_frames.h"
 
 #include <cmath>
 #include <cstdio>
@@ -59,26 +59,13 @@ class OverlayRenderer : public Renderer {
 
 }  // namespace
 
-TreemapFrameWriter::TreemapFrameWriter(FrameOptions options, const Problem2D& problem, const Problem2D* truth,
-                                       const FloorPlan* plan)
+GrowingMapFrameWriter::GrowingMapFrameWriter(FrameOptions options, const Problem2D& problem,
+                                             const Problem2D* truth, const FloorPlan* plan)
     : options_(std::move(options)),
       source_(problem.source),
       total_steps_(static_cast<int>(problem.poses.size())) {
   if (std::string why; !options_.IsValid(&why)) throw std::invalid_argument("FrameOptions: " + why);
   const size_t n = problem.poses.size(), m = problem.points.size();
-  edges_of_.resize(n);
-  landmarks_of_.resize(n);
-  pose_seen_.assign(n, 0);
-  point_seen_.assign(m, 0);
-  odometry_ = problem.OdometryMask();
-  for (size_t e = 0; e < problem.edges.size(); ++e) {
-    edge_from_.push_back(problem.edges[e].from);
-    edge_to_.push_back(problem.edges[e].to);
-    edges_of_[static_cast<size_t>(problem.edges[e].from)].push_back(static_cast<int>(e));
-    edges_of_[static_cast<size_t>(problem.edges[e].to)].push_back(static_cast<int>(e));
-  }
-  for (const Observation& obs : problem.observations)
-    landmarks_of_[static_cast<size_t>(obs.pose)].push_back(obs.point);
   truth_pose_.assign(n, Vector2(kNaN, kNaN));
   truth_point_.assign(m, Vector2(kNaN, kNaN));
   if (truth != nullptr) {
@@ -109,46 +96,44 @@ TreemapFrameWriter::TreemapFrameWriter(FrameOptions options, const Problem2D& pr
   }
 }
 
-void TreemapFrameWriter::Observe(const Slam2DDriver& driver, const Slam2DStepRecord& record) {
-  const int pose = record.pose;
-  if (pose < 0 || pose >= total_steps_ || pose_seen_[static_cast<size_t>(pose)])
-    throw std::invalid_argument("TreemapFrameWriter: step of an unknown or repeated pose " +
-                                std::to_string(pose));
-  pose_seen_[static_cast<size_t>(pose)] = 1;
-  poses_.push_back(pose);
-  for (int e : edges_of_[static_cast<size_t>(pose)]) {
-    const int other = edge_from_[static_cast<size_t>(e)] == pose ? edge_to_[static_cast<size_t>(e)]
-                                                                 : edge_from_[static_cast<size_t>(e)];
-    if (pose_seen_[static_cast<size_t>(other)]) edges_.push_back(e);
-  }
-  for (int j : landmarks_of_[static_cast<size_t>(pose)]) {
-    if (!point_seen_[static_cast<size_t>(j)]) points_.push_back(j);
-    point_seen_[static_cast<size_t>(j)] = 1;
-  }
-  const int done = steps_observed();
-  if (done % options_.every == 0 || done == total_steps_) Write(driver, record);
+bool GrowingMapFrameWriter::Due(int steps) const {
+  return steps % options_.every == 0 || steps == total_steps_;
 }
 
-MapScene TreemapFrameWriter::Scene(const Slam2DDriver& driver) const {
+void GrowingMapFrameWriter::Check(const MapSnapshot& snapshot) const {
+  auto fail = [](const std::string& why) { throw std::invalid_argument("GrowingMapFrameWriter: " + why); };
+  if (snapshot.poses.empty()) fail("a snapshot without poses");
+  for (const MapSnapshot::Pose& p : snapshot.poses)
+    if (p.index < 0 || p.index >= total_steps_) fail("pose index " + std::to_string(p.index) + " unknown");
+  const int n = static_cast<int>(snapshot.poses.size());
+  for (const MapSnapshot::Edge& e : snapshot.edges)
+    if (e.from < 0 || e.from >= n || e.to < 0 || e.to >= n) fail("an edge outside the snapshot's poses");
+  for (const MapSnapshot::Landmark& l : snapshot.landmarks)
+    if (l.index < 0 || l.index >= static_cast<int>(truth_point_.size()))
+      fail("point index " + std::to_string(l.index) + " unknown");
+}
+
+MapScene GrowingMapFrameWriter::Scene(const MapSnapshot& snapshot) const {
+  Check(snapshot);
   MapScene scene;
   scene.walls = walls_;
   scene.doors = doors_;
-  for (int p : poses_) {
-    scene.trajectory.push_back(driver.PoseEstimate(p).translation());
-    if (!std::isnan(truth_pose_[static_cast<size_t>(p)].x()))
-      scene.truth_trajectory.push_back(truth_pose_[static_cast<size_t>(p)]);
+  for (const MapSnapshot::Pose& p : snapshot.poses) {
+    scene.trajectory.push_back(p.estimate.translation());
+    if (!std::isnan(truth_pose_[static_cast<size_t>(p.index)].x()))
+      scene.truth_trajectory.push_back(truth_pose_[static_cast<size_t>(p.index)]);
   }
-  for (int e : edges_) {
-    const Segment s{driver.PoseEstimate(edge_from_[static_cast<size_t>(e)]).translation(),
-                    driver.PoseEstimate(edge_to_[static_cast<size_t>(e)]).translation()};
-    (odometry_[static_cast<size_t>(e)] ? scene.odometry_edges : scene.loop_closures).push_back(s);
+  for (const MapSnapshot::Edge& e : snapshot.edges) {
+    const Segment s{snapshot.poses[static_cast<size_t>(e.from)].estimate.translation(),
+                    snapshot.poses[static_cast<size_t>(e.to)].estimate.translation()};
+    (e.odometry ? scene.odometry_edges : scene.loop_closures).push_back(s);
   }
-  for (int j : points_) {
-    if (driver.HasLandmark(j)) scene.landmarks.push_back(driver.LandmarkEstimate(j));
-    if (!std::isnan(truth_point_[static_cast<size_t>(j)].x()))
-      scene.landmarks_truth.push_back(truth_point_[static_cast<size_t>(j)]);
+  for (const MapSnapshot::Landmark& l : snapshot.landmarks) {
+    if (l.estimate.allFinite()) scene.landmarks.push_back(l.estimate);
+    if (!std::isnan(truth_point_[static_cast<size_t>(l.index)].x()))
+      scene.landmarks_truth.push_back(truth_point_[static_cast<size_t>(l.index)]);
   }
-  scene.caption = source_ + ": step " + std::to_string(steps_observed()) + " of " +
+  scene.caption = source_ + ": step " + std::to_string(snapshot.steps) + " of " +
                   std::to_string(total_steps_) + ", " + std::to_string(scene.landmarks.size()) + " landmarks";
   // Landmark worlds close their loops through re-observed landmarks, not edges: "0 loop closures" would
   // mislead.
@@ -157,13 +142,13 @@ MapScene TreemapFrameWriter::Scene(const Slam2DDriver& driver) const {
   return scene;
 }
 
-void TreemapFrameWriter::Write(const Slam2DDriver& driver, const Slam2DStepRecord& record) {
+void GrowingMapFrameWriter::Write(const MapSnapshot& snapshot) {
   const std::string path = (std::filesystem::path(options_.dir) / FrameWriter::FrameName(frames_)).string();
   if (frames_ >= kMaxFrames)
     throw InputError(path, 0, "more than 100000 frames: choose a larger every (--every)");
-  const MapScene scene = Scene(driver);
-  const SE2 current = driver.PoseEstimate(record.pose);
-  const double progress = static_cast<double>(steps_observed()) / std::max(total_steps_, 1);
+  const MapScene scene = Scene(snapshot);
+  const SE2 current = snapshot.poses.back().estimate;
+  const double progress = static_cast<double>(snapshot.steps) / std::max(total_steps_, 1);
   DrawMapOptions draw;
   draw.width = options_.width;
   draw.height = options_.height;
@@ -176,8 +161,7 @@ void TreemapFrameWriter::Write(const Slam2DDriver& driver, const Slam2DStepRecor
   OsmesaRenderer osmesa;
   OverlayRenderer renderer(osmesa, [&](Renderer& r, const Bounds& world) {
     std::vector<Segment> rays;
-    for (int j : landmarks_of_[static_cast<size_t>(record.pose)])
-      if (driver.HasLandmark(j)) rays.push_back({current.translation(), driver.LandmarkEstimate(j)});
+    for (const Vector2& end : snapshot.current_rays) rays.push_back({current.translation(), end});
     if (!rays.empty()) r.DrawLines(rays, palette::kCurrentPose, 1.0f * k);
     const Vector2 nose =
         current.translation() +
@@ -204,17 +188,17 @@ void TreemapFrameWriter::Write(const Slam2DDriver& driver, const Slam2DStepRecor
                     Hex(palette::kCurrentPose);
   text["Renderer"] = OsmesaVersion();
   text["frame"] = std::to_string(frames_);
-  text["step"] = std::to_string(steps_observed());
+  for (const auto& [key, value] : snapshot.text) text[key] = value;
+  text["step"] = std::to_string(snapshot.steps);
   text["iteration"] = text["step"];
   text["steps"] = std::to_string(total_steps_);
-  text["pose_index"] = std::to_string(record.pose);
+  text["pose_index"] = std::to_string(snapshot.poses.back().index);
   text["landmarks"] = std::to_string(scene.landmarks.size());
-  text["leaves"] = std::to_string(record.leaves);
-  text["step_seconds"] = Number(record.total_seconds());
+  if (!std::isnan(snapshot.step_seconds)) text["step_seconds"] = Number(snapshot.step_seconds);
   const auto caption = options_.text.find("Caption");
-  text["Caption"] =
-      (caption == options_.text.end() ? scene.caption : caption->second + "; " + scene.caption) +
-      "; step time " + Number(1e3 * record.total_seconds(), "%.3f") + " ms";
+  text["Caption"] = caption == options_.text.end() ? scene.caption : caption->second + "; " + scene.caption;
+  if (!std::isnan(snapshot.step_seconds))
+    text["Caption"] += "; step time " + Number(1e3 * snapshot.step_seconds, "%.3f") + " ms";
   WritePng(image, path, text);
   ++frames_;
 }
