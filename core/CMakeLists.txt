@@ -19,7 +19,6 @@ add_library(loopbench_core STATIC
   src/treemap/backend_optimize.cc
   src/treemap/backend_join.cc
   src/treemap/cost_model.cc
-  src/treemap/dense_reference.cc
   src/treemap/linearize.cc
   src/treemap/slam2d_driver.cc
   src/treemap/solve.cc

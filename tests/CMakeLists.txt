@@ -1,5 +1,8 @@
 include(GoogleTest)
 
+# Test-only code (the treemap's dense oracle): loopbench::test_support.
+add_subdirectory(support)
+
 # loopbench_test(NAME): one gtest binary per NAME.cc, linked to the core library and gtest_main.
 function(loopbench_test name)
   add_executable(${name} ${name}.cc)
@@ -48,8 +51,8 @@ loopbench_test(sgd_test)
 loopbench_test(lumped_test)
 
 # Frese 2006: the treemap backend.
-loopbench_test(treemap_backend_test)
-loopbench_test(treemap_driver_test)
+loopbench_test(treemap_backend_test loopbench::test_support)
+loopbench_test(treemap_driver_test loopbench::test_support)
 loopbench_test(ekf_test)
 
 # The performance gate (scripts/bench_compare.py), with Debian's python3 and python3-scipy (setup.sh).

@@ -8,8 +8,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "loopbench/testing/dense_reference.h"
 #include "loopbench/treemap/backend.h"
-#include "loopbench/treemap/dense_reference.h"
 
 namespace loopbench {
 namespace {

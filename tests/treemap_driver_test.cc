@@ -13,7 +13,7 @@
 #include "loopbench/model/input_error.h"
 #include "loopbench/model/residuals.h"
 #include "loopbench/sim/small_world.h"
-#include "loopbench/treemap/dense_reference.h"
+#include "loopbench/testing/dense_reference.h"
 #include "loopbench/treemap/linearize.h"
 #include "loopbench/treemap/slam2d_driver.h"
 #include "loopbench/treemap/solve.h"

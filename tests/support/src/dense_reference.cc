@@ -1,4 +1,4 @@
-#include "loopbench/treemap/dense_reference.h"
+#include "loopbench/testing/dense_reference.h"
 
 #include <Eigen/QR>
 #include <algorithm>
