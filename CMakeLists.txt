@@ -6,12 +6,6 @@ option(BUILD_TESTING "Build the GoogleTest suite" ON)
 option(LOOPBENCH_BUILD_BENCHMARKS "Build the Google Benchmark suite" ON)
 option(LOOPBENCH_SANITIZE "Build everything with AddressSanitizer + UBSan" OFF)
 option(LOOPBENCH_WERROR "Treat warnings as errors" OFF)
-# Test-only: a deliberately slower SGD update, for the performance gate's self-test (README "Performance
-# tracking"). Never ON in a build whose numbers are kept.
-option(LOOPBENCH_TEST_SLOWDOWN "Slow down the SGD update (performance-gate self-test)" OFF)
-if(LOOPBENCH_TEST_SLOWDOWN)
-  add_compile_definitions(LOOPBENCH_TEST_SLOWDOWN)
-endif()
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)

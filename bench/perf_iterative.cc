@@ -18,14 +18,24 @@ namespace {
 // 4.4e6, 2900 x the constraints), so that a change in how fast an engine converges moves the counter.
 constexpr double kThresholdFactor = 25.0;  // x the number of constraints
 
+// perf_suite_slow (bench/CMakeLists.txt) does BM_Sgd's timed work twice per iteration: a planted slowdown
+// of about +100 % for the gate's self-test (scripts/bench.sh selftest). Counters are unchanged.
+#ifdef LOOPBENCH_PERF_SLOWDOWN
+constexpr int kSgdTimedRuns = 2;
+#else
+constexpr int kSgdTimedRuns = 1;
+#endif
+
 template <typename Solve>
-void Measure(benchmark::State& state, Solve&& solve) {
+void Measure(benchmark::State& state, Solve&& solve, int timed_runs = 1) {
   const Problem2D& world = Manhattan1000();
   for (auto _ : state) {
-    state.PauseTiming();
-    Problem2D p = world;
-    state.ResumeTiming();
-    benchmark::DoNotOptimize(solve(&p).final_chi2);
+    for (int run = 0; run < timed_runs; ++run) {
+      state.PauseTiming();
+      Problem2D p = world;
+      state.ResumeTiming();
+      benchmark::DoNotOptimize(solve(&p).final_chi2);
+    }
   }
   Problem2D p = world;
   IterativeSummary summary;
@@ -47,7 +57,7 @@ void Measure(benchmark::State& state, Solve&& solve) {
 void BM_Sgd(benchmark::State& state) {
   SgdOptions options;
   options.stopping.max_iterations = static_cast<int>(state.range(0));
-  Measure(state, [&](Problem2D* p) { return SolveSgd(options, p); });
+  Measure(state, [&](Problem2D* p) { return SolveSgd(options, p); }, kSgdTimedRuns);
 }
 BENCHMARK(BM_Sgd)->ArgName("iterations")->Arg(50)->Unit(benchmark::kMillisecond);
 

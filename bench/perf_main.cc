@@ -3,7 +3,7 @@
 //
 // Besides Google Benchmark's own context, the JSON's context records what the gate needs to decide whether
 // two runs are comparable: cpu_model and cores (the machine label is derived from them), git_sha,
-// build_type, compiler, flags, and test_slowdown (ON only in the deliberately slowed test build).
+// build_type, compiler, flags, and test_slowdown (ON only in perf_suite_slow, the gate's self-test variant).
 
 #include <benchmark/benchmark.h>
 #include <sched.h>
@@ -70,7 +70,7 @@ void AddContext() {
   benchmark::AddCustomContext("build_type", build.build_type);
   benchmark::AddCustomContext("compiler", build.compiler);
   benchmark::AddCustomContext("flags", build.flags);
-#ifdef LOOPBENCH_TEST_SLOWDOWN
+#ifdef LOOPBENCH_PERF_SLOWDOWN
   benchmark::AddCustomContext("test_slowdown", "ON");
 #else
   benchmark::AddCustomContext("test_slowdown", "OFF");

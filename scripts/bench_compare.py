@@ -1,35 +1,39 @@
 #!/usr/bin/python3
-"""The performance gate: compares a Google Benchmark JSON run (the contender) with a stored baseline.
+"""The performance gate: perf_suite's deterministic counters against a stored baseline, and its time against
+a base revision's perf_suite run interleaved with it in the same session.
 
-  bench_compare.py BASELINE.json CONTENDER.json [--binary PERF_SUITE] [options]
+  bench_compare.py BASELINE.json --head PERF_SUITE --base BASE_PERF_SUITE [--out DIR] [options]
+  bench_compare.py BASELINE.json CONTENDER.json [--allow-missing]
   bench_compare.py --machine-label
 
 Two kinds of check (README "Performance tracking"):
 
 * Deterministic counters (state.counters: final chi2, iterations to a threshold, QR counts, allocations,
-  ...) are gated on every machine: a change beyond the counter's tolerance fails. Integers are exact;
-  floating-point values have a relative tolerance (TOLERANCES below). A counter that differs between the
-  repetitions of one run is not deterministic, which fails too.
-* Time (cpu_time by default: a shared machine does not charge it while the benchmark is descheduled) is a
-  warning, except when all of these hold: the two runs come from the same machine label (CPU model and
-  core count), both are Release builds, the median slowdown is at least --time-threshold (+100 %), the
-  Mann-Whitney U test (one-sided, scipy) gives p < --alpha over at least --repetitions (9) repetitions on
-  each side, and a rerun of just those benchmarks (--binary) shows the same. Without --binary a time
-  regression stays a warning ("not confirmed").
+  ...) of the head's run are compared with the stored BASELINE (results/bench/<machine>/perf_suite.json): a
+  change beyond the counter's tolerance fails. Integers are exact; floating-point values have a relative
+  tolerance (TOLERANCES below). A counter that differs between repetitions is not deterministic: fails too.
+* Time (cpu_time by default) is compared only between two binaries run here, interleaved: --rounds
+  invocations of each, alternating which goes first (head, base, base, head, ...), each of --repetitions
+  repetitions. A benchmark fails only when the median of the head's samples is at least 1 +
+  --time-threshold (default 1.5x) that of the base, the one-sided Mann-Whitney U test (scipy) gives p <
+  --alpha over at least --min-samples samples a side, and an interleaved rerun of just those benchmarks says
+  the same. With --same-source (both built from one source tree) time never fails. With a CONTENDER file
+  instead of --head/--base, time is printed for information only: a stored run is another session,
+  possibly on a host of another speed, so its times are no reference.
 
 Exit status: 0 pass (warnings allowed), 1 regression, 2 usage error or bad input (the file is named).
 """
 
 import argparse
 import fnmatch
-import json
 import math
 import os
 import re
 import statistics
 import subprocess
 import sys
-import tempfile
+
+from bench_runs import BadInput, Run, machine_label, this_machine_label  # noqa: F401 (machine_label: tests)
 
 # Per-counter tolerance, first matching pattern wins: ("exact",) or ("relative", r) meaning
 # |new - old| <= r * max(|old|, 1e-300). Unlisted counters: exact when the baseline value is an integer,
@@ -47,94 +51,6 @@ TOLERANCES = [
     ("memory_bytes", ("relative", 0.05)),
 ]
 DEFAULT_FLOAT_TOLERANCE = ("relative", 1e-6)
-
-# Keys of a benchmark row that are not user counters.
-STANDARD_KEYS = {
-    "name", "family_index", "per_family_instance_index", "run_name", "run_type", "repetitions",
-    "repetition_index", "threads", "iterations", "real_time", "cpu_time", "time_unit", "aggregate_name",
-    "aggregate_unit", "error_occurred", "error_message", "bytes_per_second", "items_per_second", "label",
-    "allocs_per_iter", "max_bytes_used",
-}
-NS_PER_UNIT = {"ns": 1.0, "us": 1e3, "ms": 1e6, "s": 1e9}
-
-
-class BadInput(Exception):
-    pass
-
-
-def slug(text):
-    text = re.sub(r"\((r|tm)\)", "", text.lower())
-    return re.sub(r"[^a-z0-9]+", "-", text).strip("-") or "unknown"
-
-
-def machine_label(cpu_model, cores):
-    """'AMD EPYC' with 2 cores -> 'amd-epyc-2cpu'."""
-    return "%s-%scpu" % (slug(cpu_model), cores)
-
-
-def this_machine_label():
-    model = "unknown"
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    model = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    return machine_label(model, len(os.sched_getaffinity(0)))
-
-
-class Run:
-    """One benchmark JSON: its context and, per benchmark, the rows of its repetitions."""
-
-    def __init__(self, path):
-        self.path = path
-        try:
-            with open(path) as f:
-                data = json.load(f)
-        except OSError as e:
-            raise BadInput("%s: cannot read: %s" % (path, e.strerror))
-        except ValueError as e:
-            raise BadInput("%s: not valid JSON: %s" % (path, e))
-        if not isinstance(data, dict) or not isinstance(data.get("benchmarks"), list) or \
-                not isinstance(data.get("context"), dict):
-            raise BadInput("%s: not a Google Benchmark JSON (needs 'context' and 'benchmarks')" % path)
-        self.context = data["context"]
-        self.rows = {}  # run name -> rows, in file order
-        self.errors = {}
-        for row in data["benchmarks"]:
-            if not isinstance(row, dict) or "name" not in row:
-                raise BadInput("%s: a benchmark entry has no name" % path)
-            if row.get("run_type", "iteration") != "iteration":
-                continue  # aggregates (mean, median, ...) are recomputed from the repetitions
-            name = row.get("run_name", row["name"])
-            if row.get("error_occurred"):
-                self.errors[name] = row.get("error_message", "error")
-                continue
-            for key in ("real_time", "cpu_time", "time_unit"):
-                if key not in row:
-                    raise BadInput("%s: benchmark %s has no %s" % (path, name, key))
-            if row["time_unit"] not in NS_PER_UNIT:
-                raise BadInput("%s: benchmark %s has unknown time_unit %r" % (path, name, row["time_unit"]))
-            self.rows.setdefault(name, []).append(row)
-
-    def label(self):
-        if "cpu_model" in self.context and "cores" in self.context:
-            return machine_label(self.context["cpu_model"], self.context["cores"])
-        return None
-
-    def times(self, name, field):
-        return [r[field] * NS_PER_UNIT[r["time_unit"]] for r in self.rows.get(name, [])]
-
-    def counters(self, name):
-        """{counter: [value per repetition]}."""
-        out = {}
-        for row in self.rows.get(name, []):
-            for key, value in row.items():
-                if key not in STANDARD_KEYS and isinstance(value, (int, float)) and not isinstance(value, bool):
-                    out.setdefault(key, []).append(float(value))
-        return out
 
 
 def tolerance(counter, baseline_value):
@@ -192,7 +108,7 @@ def check_counters(base, new, names, report):
         for counter, values in sorted(new_c.items()):
             rule = tolerance(counter, values[0])
             if any(not within(rule, values[0], v) for v in values):
-                report.fail("%s %s: differs between repetitions of one run (%s ... %s): not deterministic"
+                report.fail("%s %s: differs between repetitions (%s ... %s): not deterministic"
                             % (name, counter, fmt(min(values)), fmt(max(values))))
         changed = []
         for counter, old_values in sorted(old_c.items()):
@@ -213,119 +129,150 @@ def check_counters(base, new, names, report):
             report.ok("%s: %d counters as in the baseline" % (name, len(old_c)))
 
 
-def time_change(base, new, name, args):
-    """(relative median change, one-sided p that new is slower or None, repetitions old, new)."""
+def counters_moved_since_base(base_run, head_run, names, report):
+    """Information for the reviewer: counters that differ between the base revision's run and the head's."""
+    for name in names:
+        old_c, new_c = base_run.counters(name), head_run.counters(name)
+        for counter in sorted(set(old_c) & set(new_c)):
+            old, new = old_c[counter][0], new_c[counter][0]
+            if not within(tolerance(counter, old), old, new):
+                report.info("%s %s: %s at the base revision, %s at the head" % (name, counter, fmt(old), fmt(new)))
+
+
+def slowdown(base_run, head_run, name, args):
+    """(median ratio head / base, one-sided p that the head is slower, samples base, head, medians)."""
     from scipy.stats import mannwhitneyu
-    old_t, new_t = base.times(name, args.time_field), new.times(name, args.time_field)
-    change = statistics.median(new_t) / statistics.median(old_t) - 1.0
+    old_t, new_t = base_run.times(name, args.time_field), head_run.times(name, args.time_field)
+    old_med, new_med = statistics.median(old_t), statistics.median(new_t)
     p = None
     if len(old_t) >= 2 and len(new_t) >= 2:
         p = float(mannwhitneyu(new_t, old_t, alternative="greater").pvalue)
-    return change, p, len(old_t), len(new_t), statistics.median(old_t), statistics.median(new_t)
+    return new_med / old_med, p, len(old_t), len(new_t), old_med, new_med
 
 
-def is_regression(change, p, n_old, n_new, args):
-    return change >= args.time_threshold and p is not None and p < args.alpha and \
-        min(n_old, n_new) >= args.repetitions
+def is_regression(ratio, p, n_old, n_new, args):
+    return ratio >= 1 + args.time_threshold and p is not None and p < args.alpha and \
+        min(n_old, n_new) >= args.min_samples
 
 
-def why_time_is_informational(base, new):
-    """A reason string when timings of the two runs cannot gate, else None."""
-    if base.label() is None or new.label() is None:
-        return "a run does not record cpu_model and cores, so the machines cannot be matched"
-    if base.label() != new.label():
-        return "baseline machine %s, this run's machine %s" % (base.label(), new.label())
-    for run in (base, new):
-        if run.context.get("build_type") != "Release":
-            return "%s is a %s build, not Release" % (run.path, run.context.get("build_type", "unlabelled"))
-    return None
+def describe_time(name, args, ratio, p, n_old, n_new, old_med, new_med):
+    return "%s %s: base %s, head %s (x%.2f, p = %s, %d/%d samples)" % (
+        name, args.time_field, fmt_time(old_med), fmt_time(new_med), ratio,
+        "n/a" if p is None else "%.2g" % p, n_old, n_new)
 
 
-def rerun(binary, names, new, args):
-    """Runs just `names` again with the contender's settings; returns the new Run."""
-    min_time = new.context.get("min_time", args.rerun_min_time)
-    out = tempfile.NamedTemporaryFile(prefix="bench_rerun_", suffix=".json", delete=False)
-    out.close()
-    command = [binary, "--benchmark_filter=^(%s)$" % "|".join(re.escape(n) for n in names),
-               "--benchmark_repetitions=%d" % args.repetitions, "--benchmark_min_time=%s" % min_time,
-               "--benchmark_enable_random_interleaving=true", "--benchmark_out=" + out.name,
+def run_once(binary, path, args, names=None):
+    command = [binary, "--benchmark_repetitions=%d" % args.repetitions, "--benchmark_min_time=%s" % args.min_time,
+               "--benchmark_enable_random_interleaving=true", "--benchmark_out=" + path,
                "--benchmark_out_format=json"]
-    print("bench_compare: rerunning %s" % " ".join(command), flush=True)
+    pattern = "|".join(re.escape(n) for n in names) if names else args.filter
+    if pattern:
+        command.append("--benchmark_filter=^(%s)$" % pattern)
+    command += ["--benchmark_context=%s" % c for c in args.context]
     try:
         done = subprocess.run(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        if done.returncode != 0:
-            raise BadInput("%s: rerun failed (exit %d): %s" % (binary, done.returncode, done.stderr.strip()))
-        return Run(out.name)
     except OSError as e:
-        raise BadInput("%s: rerun failed: %s" % (binary, e))
-    finally:
-        os.unlink(out.name)
+        raise BadInput("%s: cannot run: %s" % (binary, e.strerror))
+    if done.returncode != 0:
+        raise BadInput("%s: failed (exit %d): %s" % (binary, done.returncode, done.stderr.strip()[-2000:]))
 
 
-def check_times(base, new, names, args, report):
-    reason = why_time_is_informational(base, new)
-    if reason:
-        report.info("time is informational only: " + reason)
+def interleaved(args, tag, names=None):
+    """Runs --head and --base alternately, --rounds each; returns (head Run, base Run)."""
+    os.makedirs(args.out, exist_ok=True)
+    files = {"head": [], "base": []}
+    for k in range(args.rounds):
+        for side in (("head", "base") if k % 2 == 0 else ("base", "head")):
+            path = os.path.join(args.out, "%s_%s_%d.json" % (tag, side, k))
+            run_once(args.head if side == "head" else args.base, path, args, names)
+            files[side].append(path)
+    return Run(files["head"]), Run(files["base"])
+
+
+def check_times(head_run, base_run, names, args, report):
     suspects = []
     for name in names:
-        change, p, n_old, n_new, old_med, new_med = time_change(base, new, name, args)
-        text = "%s %s: %s -> %s (%+.0f%%, p = %s, %d/%d repetitions)" % (
-            name, args.time_field, fmt_time(old_med), fmt_time(new_med), 100 * change,
-            "n/a" if p is None else "%.2g" % p, n_old, n_new)
-        if reason:
-            report.info(text)
-        elif is_regression(change, p, n_old, n_new, args):
+        measured = slowdown(base_run, head_run, name, args)
+        text = describe_time(name, args, *measured)
+        ratio, p = measured[0], measured[1]
+        if is_regression(*measured[:4], args):
             suspects.append((name, text))
-        elif change >= args.time_threshold:
-            report.warn(text + ": slower, but not significant (needs p < %g over >= %d repetitions)"
-                        % (args.alpha, args.repetitions))
-        elif change >= args.warn_threshold and p is not None and p < args.alpha:
-            report.warn(text + ": slower, below the +%.0f%% failure threshold" % (100 * args.time_threshold))
+        elif ratio >= 1 + args.warn_threshold and p is not None and p < args.alpha:
+            report.warn(text + ": slower, below the x%.2f failure threshold" % (1 + args.time_threshold))
         else:
             report.ok(text)
     if not suspects:
         return
-    if not args.binary:
+    if args.same_source:
         for _, text in suspects:
-            report.warn(text + ": not confirmed (no --binary to rerun)")
+            report.warn(text + ": head and base are built from the same source, so this is noise")
         return
-    again = rerun(args.binary, [n for n, _ in suspects], new, args)
+    print("bench_compare: confirming %s with an interleaved rerun" % ", ".join(n for n, _ in suspects), flush=True)
+    head_again, base_again = interleaved(args, "rerun", [n for n, _ in suspects])
     for name, text in suspects:
-        if name not in again.rows:
+        if name not in head_again.rows or name not in base_again.rows:
             report.fail(text + "; the rerun did not produce it")
             continue
-        change, p, n_old, n_new, _, new_med = time_change(base, again, name, args)
-        confirm = "rerun %s (%+.0f%%, p = %s)" % (fmt_time(new_med), 100 * change,
-                                                  "n/a" if p is None else "%.2g" % p)
-        if is_regression(change, p, n_old, n_new, args):
+        again = slowdown(base_again, head_again, name, args)
+        confirm = "rerun x%.2f (p = %s)" % (again[0], "n/a" if again[1] is None else "%.2g" % again[1])
+        if is_regression(*again[:4], args):
             report.fail(text + "; confirmed by " + confirm)
         else:
             report.warn(text + "; not confirmed by " + confirm)
 
 
-def compare(args):
-    base, new = Run(args.baseline), Run(args.contender)
-    report = Report()
-    ctx = lambda run: ", ".join("%s=%s" % (k, run.context.get(k, "?"))
-                                for k in ("git_sha", "build_type", "test_slowdown", "mode"))
-    print("baseline:  %s (machine %s; %s)" % (base.path, base.label(), ctx(base)))
-    print("contender: %s (machine %s; %s)" % (new.path, new.label(), ctx(new)))
-    for name, message in sorted(new.errors.items()):
+def benchmark_names(baseline, run, report, args):
+    """Benchmarks of the baseline also in `run`; reports errors, missing and new ones."""
+    for name, message in sorted(run.errors.items()):
         report.fail("%s: the benchmark reported an error: %s" % (name, message))
-    names = [n for n in base.rows if n in new.rows]
-    for name in base.rows:
-        if name not in new.rows and name not in new.errors:
-            (report.info if args.allow_missing else report.fail)(
+    for name in baseline.rows:
+        if name not in run.rows and name not in run.errors:
+            (report.info if args.allow_missing or args.filter else report.fail)(
                 "%s: in the baseline but not in this run%s"
-                % (name, "" if args.allow_missing else " (removed or filtered out? --allow-missing)"))
-    for name in new.rows:
-        if name not in base.rows:
+                % (name, "" if args.allow_missing or args.filter else " (removed or filtered out? --allow-missing)"))
+    for name in run.rows:
+        if name not in baseline.rows:
             report.warn("%s: not in the baseline (record a new one, README)" % name)
-    report.lines.append("counters (gated on every machine):")
-    check_counters(base, new, names, report)
-    report.lines.append("time (%s; fails only at >= +%.0f%%, p < %g, >= %d repetitions, confirmed by a rerun):"
-                        % (args.time_field, 100 * args.time_threshold, args.alpha, args.repetitions))
-    check_times(base, new, names, args, report)
+    return [n for n in baseline.rows if n in run.rows]
+
+
+def describe_run(label, run):
+    keys = ("git_sha", "build_type", "test_slowdown", "mode")
+    return "%s %s (machine %s; %s)" % (label, run.path, run.label(),
+                                      ", ".join("%s=%s" % (k, run.context.get(k, "?")) for k in keys))
+
+
+def compare(args):
+    baseline = Run([args.baseline])
+    report = Report()
+    print(describe_run("baseline: ", baseline))
+    if args.head:
+        head_run, base_run = interleaved(args, "gate")
+        print(describe_run("head:     ", head_run))
+        print(describe_run("base:     ", base_run))
+    else:
+        head_run, base_run = Run([args.contender]), None
+        print(describe_run("contender:", head_run))
+    names = benchmark_names(baseline, head_run, report, args)
+    report.lines.append("counters (against the stored baseline, on every machine):")
+    check_counters(baseline, head_run, names, report)
+    if base_run is None:
+        report.lines.append("time (%s): information only; time is gated only against a base build run "
+                            "interleaved in the same session (--head/--base)" % args.time_field)
+        for name in names:
+            report.info(describe_time(name, args, *slowdown(baseline, head_run, name, args))
+                        .replace("base ", "stored ", 1))
+    else:
+        timed = [n for n in head_run.rows if n in base_run.rows]
+        counters_moved_since_base(base_run, head_run, timed, report)
+        for name in head_run.rows:
+            if name not in base_run.rows:
+                report.info("%s: not in the base revision's suite, no time comparison" % name)
+        report.lines.append("time (%s, head against base, %d x %d interleaved samples; fails at >= x%.2f, "
+                            "p < %g, confirmed by a rerun%s):"
+                            % (args.time_field, args.rounds, args.repetitions, 1 + args.time_threshold,
+                               args.alpha, "; same source: never fails" if args.same_source else ""))
+        check_times(head_run, base_run, timed, args, report)
     print("\n".join(report.lines))
     if report.failures:
         print("bench_compare: FAIL: %d regression(s), %d warning(s)" % (len(report.failures), len(report.warnings)))
@@ -341,33 +288,50 @@ class Parser(argparse.ArgumentParser):
         sys.exit(2)
 
 
-def main(argv):
+def parse(argv):
     p = Parser(description=__doc__.split("\n\n")[0], epilog="Exit status: 0 pass (warnings allowed), "
                "1 regression, 2 usage error or bad input.")
     p.add_argument("baseline", nargs="?", help="the stored baseline JSON (results/bench/<machine>/...)")
-    p.add_argument("contender", nargs="?", help="the JSON of the run to check")
+    p.add_argument("contender", nargs="?", help="a run's JSON: counters only, time for information")
     p.add_argument("--machine-label", action="store_true", help="print this machine's label and exit")
-    p.add_argument("--binary", help="the benchmark executable, to rerun suspected time regressions")
+    p.add_argument("--head", help="the perf_suite under test (run interleaved with --base)")
+    p.add_argument("--base", help="the base revision's perf_suite")
+    p.add_argument("--out", default="out/bench/gate", help="directory for the runs' JSON (default %(default)s)")
+    p.add_argument("--rounds", type=int, default=5, help="invocations of each binary (default 5)")
+    p.add_argument("--repetitions", type=int, default=2, help="repetitions per invocation (default 2)")
+    p.add_argument("--min-time", default="0.02", help="--benchmark_min_time (default 0.02)")
+    p.add_argument("--filter", help="regex of the benchmarks to run (others missing is then no failure)")
+    p.add_argument("--context", action="append", default=[], help="KEY=VALUE for both runs' context")
+    p.add_argument("--same-source", action="store_true", help="head and base come from one source: time "
+                   "cannot fail")
     p.add_argument("--time-field", choices=["cpu_time", "real_time"], default="cpu_time")
-    p.add_argument("--time-threshold", type=float, default=1.0,
-                   help="relative median slowdown that can fail (default 1.0 = +100%%)")
+    p.add_argument("--time-threshold", type=float, default=0.5,
+                   help="median ratio head/base - 1 that can fail (default 0.5: x1.5)")
     p.add_argument("--warn-threshold", type=float, default=0.1,
-                   help="significant slowdown reported as a warning (default 0.1 = +10%%)")
-    p.add_argument("--alpha", type=float, default=0.05, help="significance level (default 0.05)")
-    p.add_argument("--repetitions", type=int, default=9,
-                   help="repetitions needed on each side to fail on time, and run by the rerun (default 9)")
-    p.add_argument("--rerun-min-time", default="0.05",
-                   help="--benchmark_min_time for the rerun when the contender's context has no min_time")
+                   help="significant slowdown reported as a warning (default 0.1: x1.1)")
+    p.add_argument("--alpha", type=float, default=0.01, help="significance level (default 0.01)")
+    p.add_argument("--min-samples", type=int, default=6,
+                   help="samples needed on each side to fail on time (default 6)")
     p.add_argument("--allow-missing", action="store_true",
-                   help="a baseline benchmark absent from the contender is not a failure (filtered runs)")
+                   help="a baseline benchmark absent from the run is not a failure (filtered runs)")
     args = p.parse_args(argv)
+    if args.machine_label:
+        return args
+    if not args.baseline:
+        p.error("BASELINE is required")
+    if bool(args.head) != bool(args.base) or bool(args.head) == bool(args.contender):
+        p.error("give either CONTENDER.json or both --head and --base")
+    if args.rounds < 1 or args.repetitions < 1 or args.min_samples < 2 or args.time_threshold <= 0 or \
+            not 0 < args.alpha < 1:
+        p.error("need --rounds, --repetitions >= 1, --min-samples >= 2, --time-threshold > 0, 0 < --alpha < 1")
+    return args
+
+
+def main(argv):
+    args = parse(argv)
     if args.machine_label:
         print(this_machine_label())
         return 0
-    if not args.baseline or not args.contender:
-        p.error("BASELINE and CONTENDER are required")
-    if args.repetitions < 2 or args.time_threshold <= 0 or not 0 < args.alpha < 1:
-        p.error("need --repetitions >= 2, --time-threshold > 0 and 0 < --alpha < 1")
     try:
         return compare(args)
     except BadInput as e:

@@ -12,6 +12,7 @@ packages=(
   nlohmann-json3-dev libcli11-dev
   libosmesa6-dev libpng-dev libssl-dev
   python3-matplotlib
+  ffmpeg ccache
 )
 
 missing=()

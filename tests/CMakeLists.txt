@@ -3,6 +3,63 @@ include(GoogleTest)
 # Test-only code (the treemap's dense oracle): loopbench::test_support.
 add_subdirectory(support)
 
+# Labels. Every test is either "unit" (in-process, one component) or "integration" (runs a program, or
+# several components end to end); tests that take more than about 10 s (Release, 2 cores) are also "slow".
+#   ctest --test-dir build -L unit          only the unit tests (likewise -L integration, -L slow)
+#   ctest --test-dir build -LE slow         all but the slow ones
+# A gtest binary's tests are unit unless LOOPBENCH_LABELS_<binary> says otherwise: pairs of a gtest filter
+# (positive patterns, ':'-separated) and its labels ('+'-joined), the first matching pair winning.
+set(LOOPBENCH_LABELS_cli_test "*" integration)
+set(LOOPBENCH_LABELS_render_test "*Cli.*" integration)
+set(LOOPBENCH_LABELS_frames_test "*Cli.*" integration)
+set(LOOPBENCH_LABELS_treemap_frames_test "*Cli.*" integration)
+set(LOOPBENCH_LABELS_million_world_test "MillionWorld.Cli*" integration)
+set(LOOPBENCH_LABELS_treemap_building_laps_test "*" integration)
+set(LOOPBENCH_LABELS_million_loop_json_test "*" integration)
+set(LOOPBENCH_LABELS_optima_test "*" integration)
+set(LOOPBENCH_LABELS_video_test "*" integration)
+
+# loopbench_discover(NAME): gtest_discover_tests with the labels above. Several labels go on through a
+# ctest include file, as gtest_discover_tests passes a property's value on as one word.
+function(loopbench_discover name)
+  set(groups ${LOOPBENCH_LABELS_${name}})
+  set(seen "")
+  set(multi "")
+  list(LENGTH groups n)
+  foreach(i RANGE 0 ${n} 2)
+    if(i EQUAL n)  # the rest: unit
+      set(filter "*")
+      set(labels unit)
+    else()
+      list(GET groups ${i} filter)
+      math(EXPR j "${i} + 1")
+      list(GET groups ${j} labels)
+    endif()
+    set(selection "${filter}")
+    if(seen)
+      string(APPEND selection "-${seen}")
+    endif()
+    string(REPLACE "+" ";" labels "${labels}")
+    list(GET labels 0 first)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "${selection}" TEST_LIST ${name}_${i}_tests
+                         PROPERTIES LABELS ${first})
+    list(LENGTH labels count)
+    if(count GREATER 1)
+      string(APPEND multi "foreach(t IN LISTS ${name}_${i}_tests)\n"
+                          "  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${labels}\")\nendforeach()\n")
+    endif()
+    if(seen)
+      string(APPEND seen ":${filter}")
+    else()
+      set(seen "${filter}")
+    endif()
+  endforeach()
+  if(multi)
+    file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake "${multi}")
+    set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
+  endif()
+endfunction()
+
 # loopbench_test(NAME): one gtest binary per NAME.cc, linked to the core library and gtest_main.
 function(loopbench_test name)
   add_executable(${name} ${name}.cc)
@@ -11,7 +68,7 @@ function(loopbench_test name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE LOOPBENCH_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
   loopbench_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  loopbench_discover(${name})
 endfunction()
 
 loopbench_test(geometry_test)
@@ -24,6 +81,9 @@ loopbench_test(isam_test)
 loopbench_test(format_test)
 loopbench_test(initialise_test)
 loopbench_test(ground_truth_test Ceres::ceres GTest::gmock)
+# Ceres' optimum on the public M3500 and Intel files, read from ../shared/data (skipped without them).
+loopbench_test(optima_test Ceres::ceres)
+target_compile_definitions(optima_test PRIVATE LOOPBENCH_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 loopbench_test(report_test loopbench::report)
 loopbench_test(small_world_test)
 
@@ -38,6 +98,12 @@ loopbench_test(render_test)
 target_link_libraries(render_test PRIVATE loopbench::plots PNG::PNG)
 target_compile_definitions(render_test PRIVATE LOOPBENCH_CLI="$<TARGET_FILE:loopbench>")
 add_dependencies(render_test loopbench)
+
+# loopbench video with the real ffmpeg (skipped without it), and its exit codes.
+loopbench_test(video_test)
+target_link_libraries(video_test PRIVATE loopbench::plots)
+target_compile_definitions(video_test PRIVATE LOOPBENCH_CLI="$<TARGET_FILE:loopbench>")
+add_dependencies(video_test loopbench)
 
 # Olson 2006: worlds, engines and baselines.
 loopbench_test(manhattan_test)
@@ -57,6 +123,14 @@ loopbench_test(ekf_test)
 
 # The performance gate (scripts/bench_compare.py), with Debian's python3 and python3-scipy (setup.sh).
 add_test(NAME BenchCompare.Gate COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/bench_compare_test.py)
+set_tests_properties(BenchCompare.Gate PROPERTIES LABELS "integration;slow")
+# The gate's self-test on the real suite: unchanged code passes, perf_suite_slow and a changed counter fail.
+if(LOOPBENCH_BUILD_BENCHMARKS)
+  add_test(NAME BenchCompare.SelfTest
+           COMMAND ${CMAKE_COMMAND} -E env BUILD_DIR=${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR}/scripts/bench.sh
+                   selftest --no-build --out ${CMAKE_CURRENT_BINARY_DIR}/bench_selftest)
+  set_tests_properties(BenchCompare.SelfTest PROPERTIES LABELS "integration;slow" TIMEOUT 900 RUN_SERIAL ON)
+endif()
 loopbench_test(treemap_structure_test)
 
 # Video frames: the iteration observer, FrameWriter, and the --frames options of solve and olson2006.
@@ -84,7 +158,7 @@ add_dependencies(treemap_building_laps_test treemap_building)
 
 # The chart scripts (plots/charts), with Debian's python3 and python3-matplotlib; skipped without matplotlib.
 add_test(NAME Charts.Python COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/charts_test.py)
-set_tests_properties(Charts.Python PROPERTIES SKIP_RETURN_CODE 77)
+set_tests_properties(Charts.Python PROPERTIES SKIP_RETURN_CODE 77 LABELS integration)
 
 # The million-landmark loop's quick mode (issue 5): treemap on 1 tower x 3 stories against Ceres on the same
 # linearisation and the nonlinear optimum; million_loop exits 4 when the check fails. About a minute in
@@ -92,7 +166,7 @@ set_tests_properties(Charts.Python PROPERTIES SKIP_RETURN_CODE 77)
 if(NOT LOOPBENCH_SANITIZE)
   add_test(NAME MillionLoop.QuickMatchesCeres
            COMMAND million_loop --quick --out ${CMAKE_CURRENT_BINARY_DIR}/million_loop_quick)
-  set_tests_properties(MillionLoop.QuickMatchesCeres PROPERTIES TIMEOUT 1200)
+  set_tests_properties(MillionLoop.QuickMatchesCeres PROPERTIES TIMEOUT 1200 LABELS "integration;slow")
 endif()
 # million_loop's JSON layout on one story (a few seconds).
 loopbench_test(million_loop_json_test)
@@ -100,4 +174,5 @@ target_link_libraries(million_loop_json_test PRIVATE nlohmann_json::nlohmann_jso
 target_compile_definitions(million_loop_json_test PRIVATE LOOPBENCH_MILLION_LOOP="$<TARGET_FILE:million_loop>")
 add_dependencies(million_loop_json_test million_loop)
 add_test(NAME MillionLoop.RejectsBadOptions COMMAND million_loop --towers 0 --out ${CMAKE_CURRENT_BINARY_DIR}/x)
-set_tests_properties(MillionLoop.RejectsBadOptions PROPERTIES PASS_REGULAR_EXPRESSION "million_loop: towers must be")
+set_tests_properties(MillionLoop.RejectsBadOptions PROPERTIES PASS_REGULAR_EXPRESSION "million_loop: towers must be"
+                                                          LABELS integration)

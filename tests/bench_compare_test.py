@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""Tests of scripts/bench_compare.py (the performance gate) on hand-made Google Benchmark JSON files.
+"""Tests of scripts/bench_compare.py (the performance gate) on hand-made Google Benchmark JSON files and on
+stand-in perf_suite executables whose times and counters are set by each test.
 
 Run by ctest (tests/CMakeLists.txt) with Debian's /usr/bin/python3 and python3-scipy (scripts/setup.sh).
 """
@@ -20,7 +21,36 @@ sys.path.insert(0, os.path.join(HERE, "..", "scripts"))
 import bench_compare  # noqa: E402
 
 BASE_TIMES = [10.0, 10.2, 9.9, 10.1, 10.0, 10.3, 9.8, 10.1, 10.0]  # ms, 9 repetitions
-SLOW_TIMES = [t * 2.5 for t in BASE_TIMES]
+COUNTERS = {"final_chi2": 2612.123456789, "iterations_to_threshold": 17.0, "qr_count": 3000.0}
+SGD = "BM_Sgd/iterations:50"
+
+# A stand-in perf_suite: reads ITSELF.json ({"benchmarks": {name: [ms, counters]}, "factor", "slow_calls",
+# "jitter", "log"}), writes one row per repetition of every benchmark the filter matches. Its times are ms
+# x factor for the first slow_calls invocations (all when null), then x 1, each times (1 + jitter x
+# uniform(-1, 1)). Every invocation appends its name to the shared log.
+FAKE_SUITE = textwrap.dedent("""\
+    #!/usr/bin/python3
+    import json, os, random, re, sys
+    config = json.load(open(sys.argv[0] + ".json"))
+    args = dict(a.split("=", 1) for a in sys.argv[1:])
+    with open(config["log"], "a") as log:
+        log.write(os.path.basename(sys.argv[0]) + "\\n")
+    calls = sum(1 for line in open(config["log"]) if line.strip() == os.path.basename(sys.argv[0])) - 1
+    slow = config["slow_calls"] is None or calls < config["slow_calls"]
+    pattern = args.get("--benchmark_filter", ".*")
+    rows = []
+    for name, (ms, counters) in config["benchmarks"].items():
+        if not re.search(pattern, name):
+            continue
+        for rep in range(int(args["--benchmark_repetitions"])):
+            noise = random.Random("%d/%d/%s" % (calls, rep, sys.argv[0])).uniform(-1, 1)
+            t = ms * (config["factor"] if slow else 1.0) * (1 + config["jitter"] * noise)
+            rows.append(dict({"name": name, "run_name": name, "run_type": "iteration", "real_time": t,
+                              "cpu_time": t, "time_unit": "ms", "repetition_index": rep}, **counters))
+    json.dump({"context": {"cpu_model": "AMD EPYC", "cores": "2", "build_type": "Release",
+                           "git_sha": "abc", "test_slowdown": "OFF"}, "benchmarks": rows},
+              open(args["--benchmark_out"], "w"))
+    """)
 
 
 def rows(name, times, counters):
@@ -41,13 +71,11 @@ def document(benchmarks, cpu="AMD EPYC", cores="2", build_type="Release"):
             "benchmarks": out}
 
 
-COUNTERS = {"final_chi2": 2612.123456789, "iterations_to_threshold": 17.0, "qr_count": 3000.0}
-
-
 class GateTest(unittest.TestCase):
     def setUp(self):
         self.dir = tempfile.TemporaryDirectory()
         self.addCleanup(self.dir.cleanup)
+        self.log = os.path.join(self.dir.name, "calls.log")
 
     def write(self, name, doc):
         path = os.path.join(self.dir.name, name)
@@ -55,44 +83,41 @@ class GateTest(unittest.TestCase):
             f.write(doc if isinstance(doc, str) else json.dumps(doc))
         return path
 
-    def fake_binary(self, times):
-        """An executable that writes a run of every filtered benchmark with `times`, as perf_suite would."""
-        path = os.path.join(self.dir.name, "fake_suite")
+    def suite(self, name, factor=1.0, slow_calls=None, jitter=0.0, counters=COUNTERS, benchmarks=(SGD,)):
+        path = os.path.join(self.dir.name, name)
         with open(path, "w") as f:
-            f.write(textwrap.dedent("""\
-                #!/usr/bin/python3
-                import json, re, sys
-                args = dict(a.split("=", 1) for a in sys.argv[1:])
-                names = re.match(r"\\^\\((.*)\\)\\$$", args["--benchmark_filter"]).group(1).split("|")
-                rows = []
-                for n in names:
-                    n = re.sub(r"\\\\(.)", r"\\1", n)
-                    rows += [{"name": n, "run_name": n, "run_type": "iteration", "real_time": t,
-                              "cpu_time": t, "time_unit": "ms", "final_chi2": %r} for t in %r]
-                json.dump({"context": {"cpu_model": "AMD EPYC", "cores": "2", "build_type": "Release"},
-                           "benchmarks": rows}, open(args["--benchmark_out"], "w"))
-                """ % (COUNTERS["final_chi2"], times)))
+            f.write(FAKE_SUITE)
         os.chmod(path, 0o755)
+        self.write(name + ".json", {"benchmarks": {b: [10.0, counters] for b in benchmarks}, "factor": factor,
+                                    "slow_calls": slow_calls, "jitter": jitter, "log": self.log})
         return path
 
-    def gate(self, base, new, *extra):
+    def gate(self, *argv):
         """(exit status, output) of the gate, run in this process (scipy is imported once)."""
         out = io.StringIO()
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
             try:
-                code = bench_compare.main([base, new] + list(extra))
+                code = bench_compare.main(list(argv))
             except SystemExit as e:
                 code = e.code
         return code, out.getvalue()
 
+    def baseline(self, counters=COUNTERS, names=(SGD,)):
+        return self.write("baseline.json", document({n: (BASE_TIMES, counters) for n in names}))
+
+    def interleaved(self, head, base, *extra, baseline=None):
+        return self.gate(baseline or self.baseline(), "--head", head, "--base", base,
+                         "--out", os.path.join(self.dir.name, "out"), *extra)
+
     def pair(self, new_times=BASE_TIMES, new_counters=COUNTERS, **new_context):
-        base = self.write("base.json", document({"BM_Sgd/iterations:50": (BASE_TIMES, COUNTERS)}))
-        new = self.write("new.json", document({"BM_Sgd/iterations:50": (new_times, new_counters)}, **new_context))
-        return base, new
+        base = self.write("base.json", document({SGD: (BASE_TIMES, COUNTERS)}))
+        return base, self.write("new.json", document({SGD: (new_times, new_counters)}, **new_context))
 
     def pair_with(self, base_counters, new_counters):
         base = self.write("base.json", document({"BM_X": (BASE_TIMES, base_counters)}))
         return base, self.write("new.json", document({"BM_X": (BASE_TIMES, new_counters)}))
+
+    # Counters against the stored baseline.
 
     def test_identical_runs_pass(self):
         code, out = self.gate(*self.pair())
@@ -141,50 +166,12 @@ class GateTest(unittest.TestCase):
         self.assertEqual(code, 1, out)
         self.assertIn("not deterministic", out)
 
-    def test_confirmed_slowdown_fails(self):
-        base, new = self.pair(new_times=SLOW_TIMES)
-        code, out = self.gate(base, new, "--binary", self.fake_binary(SLOW_TIMES))
-        self.assertEqual(code, 1, out)
-        self.assertIn("+150%", out)
-        self.assertIn("confirmed by rerun", out)
-
-    def test_slowdown_that_does_not_persist_on_rerun_only_warns(self):
-        base, new = self.pair(new_times=SLOW_TIMES)
-        code, out = self.gate(base, new, "--binary", self.fake_binary(BASE_TIMES))
+    def test_a_stored_run_never_fails_on_time_but_still_gates_counters(self):
+        code, out = self.gate(*self.pair(new_times=[t * 3 for t in BASE_TIMES], cpu="Other CPU"))
         self.assertEqual(code, 0, out)
-        self.assertIn("not confirmed by rerun", out)
-
-    def test_slowdown_without_a_binary_to_rerun_only_warns(self):
-        code, out = self.gate(*self.pair(new_times=SLOW_TIMES))
-        self.assertEqual(code, 0, out)
-        self.assertIn("not confirmed (no --binary to rerun)", out)
-
-    def test_slowdown_below_the_threshold_only_warns(self):
-        base, new = self.pair(new_times=[t * 1.5 for t in BASE_TIMES])
-        code, out = self.gate(base, new, "--binary", self.fake_binary(SLOW_TIMES))
-        self.assertEqual(code, 0, out)
-        self.assertIn("below the +100% failure threshold", out)
-
-    def test_too_few_repetitions_cannot_fail_on_time(self):
-        base, new = self.pair(new_times=SLOW_TIMES[:3])
-        code, out = self.gate(base, new, "--binary", self.fake_binary(SLOW_TIMES))
-        self.assertEqual(code, 0, out)
-        self.assertIn("not significant (needs p < 0.05 over >= 9 repetitions)", out)
-
-    def test_other_machine_makes_time_informational_but_still_gates_counters(self):
-        base, new = self.pair(new_times=SLOW_TIMES, cpu="Intel(R) Xeon(R) CPU E5-2680 v4 @ 2.40GHz")
-        code, out = self.gate(base, new, "--binary", self.fake_binary(SLOW_TIMES))
-        self.assertEqual(code, 0, out)
-        self.assertIn("time is informational only: baseline machine amd-epyc-2cpu, this run's machine "
-                      "intel-xeon-cpu-e5-2680-v4-2-40ghz-2cpu", out)
-        base, new = self.pair(new_counters=dict(COUNTERS, qr_count=1.0), cpu="Other CPU")
-        self.assertEqual(self.gate(base, new)[0], 1)
-
-    def test_debug_build_makes_time_informational(self):
-        base, new = self.pair(new_times=SLOW_TIMES, build_type="Debug")
-        code, out = self.gate(base, new, "--binary", self.fake_binary(SLOW_TIMES))
-        self.assertEqual(code, 0, out)
-        self.assertIn("is a Debug build, not Release", out)
+        self.assertIn("time (cpu_time): information only", out)
+        self.assertIn("info  BM_Sgd/iterations:50 cpu_time: stored 10 ms, head 30 ms (x3.00", out)
+        self.assertEqual(self.gate(*self.pair(new_counters=dict(COUNTERS, qr_count=1.0)))[0], 1)
 
     def test_missing_benchmark_fails_unless_allowed(self):
         base = self.write("base.json", document({"BM_A": (BASE_TIMES, COUNTERS), "BM_B": (BASE_TIMES, COUNTERS)}))
@@ -197,11 +184,82 @@ class GateTest(unittest.TestCase):
     def test_benchmark_error_fails(self):
         base, _ = self.pair()
         doc = document({})
-        doc["benchmarks"].append({"name": "BM_Sgd/iterations:50", "run_name": "BM_Sgd/iterations:50",
-                                  "run_type": "iteration", "error_occurred": True, "error_message": "boom"})
+        doc["benchmarks"].append({"name": SGD, "run_name": SGD, "run_type": "iteration", "error_occurred": True,
+                                  "error_message": "boom"})
         code, out = self.gate(base, self.write("new.json", doc))
         self.assertEqual(code, 1, out)
         self.assertIn("reported an error: boom", out)
+
+    # Time: head against base, interleaved.
+
+    def test_the_two_binaries_run_alternately(self):
+        code, out = self.interleaved(self.suite("head"), self.suite("base"), "--rounds", "4")
+        self.assertEqual(code, 0, out)
+        with open(self.log) as f:
+            self.assertEqual(f.read().split(), ["head", "base", "base", "head", "head", "base", "base", "head"])
+
+    def test_the_same_binary_against_itself_passes(self):
+        suite = self.suite("suite", jitter=0.3)
+        code, out = self.interleaved(suite, suite)
+        self.assertEqual(code, 0, out)
+        self.assertIn("ok    BM_Sgd/iterations:50 cpu_time: base", out)
+        self.assertIn("5 x 2 interleaved samples", out)
+        self.assertIn("bench_compare: PASS", out)
+
+    def test_noise_of_forty_percent_does_not_fail(self):
+        code, out = self.interleaved(self.suite("head", jitter=0.4), self.suite("base", jitter=0.4))
+        self.assertEqual(code, 0, out)
+        self.assertNotIn("FAIL", out)
+
+    def test_confirmed_slowdown_fails(self):
+        code, out = self.interleaved(self.suite("head", factor=2.0), self.suite("base"))
+        self.assertEqual(code, 1, out)
+        self.assertIn("FAIL  BM_Sgd/iterations:50 cpu_time: base 10 ms, head 20 ms (x2.00", out)
+        self.assertIn("confirmed by rerun x2.00", out)
+        with open(self.log) as f:
+            self.assertEqual(len(f.read().split()), 20)  # 5 rounds each, and 5 more each for the rerun
+
+    def test_slowdown_that_does_not_persist_on_rerun_only_warns(self):
+        code, out = self.interleaved(self.suite("head", factor=2.0, slow_calls=5), self.suite("base"))
+        self.assertEqual(code, 0, out)
+        self.assertIn("not confirmed by rerun x1.00", out)
+
+    def test_slowdown_below_the_threshold_only_warns(self):
+        code, out = self.interleaved(self.suite("head", factor=1.3), self.suite("base"))
+        self.assertEqual(code, 0, out)
+        self.assertIn("slower, below the x1.50 failure threshold", out)
+
+    def test_too_few_samples_cannot_fail_on_time(self):
+        code, out = self.interleaved(self.suite("head", factor=3.0), self.suite("base"), "--rounds", "2")
+        self.assertEqual(code, 0, out)
+        self.assertIn("4/4 samples", out)
+
+    def test_same_source_never_fails_on_time(self):
+        code, out = self.interleaved(self.suite("head", factor=3.0), self.suite("base"), "--same-source")
+        self.assertEqual(code, 0, out)
+        self.assertIn("built from the same source, so this is noise", out)
+
+    def test_interleaved_counters_are_checked_against_the_stored_baseline(self):
+        head = self.suite("head", counters=dict(COUNTERS, qr_count=3001.0))
+        code, out = self.interleaved(head, self.suite("base"))
+        self.assertEqual(code, 1, out)
+        self.assertIn("FAIL  BM_Sgd/iterations:50 qr_count: 3000 -> 3001", out)
+        self.assertIn("info  BM_Sgd/iterations:50 qr_count: 3000 at the base revision, 3001 at the head", out)
+
+    def test_a_benchmark_new_in_the_head_has_no_time_comparison(self):
+        head = self.suite("head", benchmarks=(SGD, "BM_New"))
+        code, out = self.interleaved(head, self.suite("base"))
+        self.assertEqual(code, 0, out)
+        self.assertIn("BM_New: not in the base revision's suite, no time comparison", out)
+
+    def test_a_failing_binary_is_bad_input(self):
+        broken = self.write("broken", "#!/bin/sh\necho crashed >&2\nexit 3\n")
+        os.chmod(broken, 0o755)
+        code, out = self.interleaved(self.suite("head"), broken)
+        self.assertEqual(code, 2, out)
+        self.assertIn("broken: failed (exit 3): crashed", out)
+
+    # Usage and bad input.
 
     def test_bad_input_exits_2_naming_the_file(self):
         base, _ = self.pair()
@@ -209,9 +267,6 @@ class GateTest(unittest.TestCase):
         result = subprocess.run([sys.executable, TOOL, base, missing], capture_output=True, text=True)
         self.assertEqual(result.returncode, 2)
         self.assertIn("nope.json: cannot read", result.stderr)
-        code, out = self.gate(base, missing)
-        self.assertEqual(code, 2, out)
-        self.assertIn("nope.json: cannot read", out)
         code, out = self.gate(self.write("broken.json", "{\"context\": {"), base)
         self.assertEqual(code, 2, out)
         self.assertIn("broken.json: not valid JSON", out)
@@ -223,8 +278,9 @@ class GateTest(unittest.TestCase):
         result = subprocess.run([sys.executable, TOOL, "--help"], capture_output=True, text=True)
         self.assertEqual(result.returncode, 0)
         self.assertIn("Exit status", result.stdout)
-        self.assertEqual(subprocess.run([sys.executable, TOOL], capture_output=True).returncode, 2)
-        self.assertEqual(subprocess.run([sys.executable, TOOL, "--bogus"], capture_output=True).returncode, 2)
+        for argv in ([], ["--bogus"], ["b.json"], ["b.json", "c.json", "--head", "h", "--base", "b"],
+                     ["b.json", "--head", "h"]):
+            self.assertEqual(subprocess.run([sys.executable, TOOL] + argv, capture_output=True).returncode, 2, argv)
 
     def test_machine_label(self):
         self.assertEqual(bench_compare.machine_label("AMD EPYC", 2), "amd-epyc-2cpu")

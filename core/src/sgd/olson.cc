@@ -126,13 +126,6 @@ class Olson {
         if (std::abs(beta) > std::abs(r[j])) beta = r[j];  // never move b past the constraint's optimum
         step[j] = beta / wsum[j];
       }
-#ifdef LOOPBENCH_TEST_SLOWDOWN
-      // Test-only wasted work for the performance gate's self-test (CMake LOOPBENCH_TEST_SLOWDOWN): a chain
-      // of dependent multiply-adds (~0.5 us) stored to a volatile, so it is neither removed nor overlapped.
-      double waste = slowdown_sink_;
-      for (int k = 0; k < 256; ++k) waste = waste * 0.999 + r[0];
-      slowdown_sink_ = waste;
-#endif
       tree_.AddWeighted(c.a, c.b, step);
     }
     tree_.Flatten(&poses_);
@@ -156,9 +149,6 @@ class Olson {
   std::vector<Vec> poses_;  // by rank
   WeightedPrefixTree tree_;
   std::vector<Vec> m_delta_, weight_;  // per-iteration scratch, kept to avoid reallocating
-#ifdef LOOPBENCH_TEST_SLOWDOWN
-  volatile double slowdown_sink_ = 0.0;
-#endif
 };
 
 }  // namespace
