@@ -6,7 +6,9 @@
 
 #include <benchmark/benchmark.h>
 
-#include "loopbench/plots/osmesa_renderer.h"
+#include <memory>
+
+#include "loopbench/plots/renderer.h"
 #include "loopbench/plots/scene.h"
 #include "perf_support.h"
 
@@ -17,10 +19,14 @@ void BM_RenderMap(benchmark::State& state) {
   const MapScene scene = MapSceneFromProblem(Manhattan1000());
   DrawMapOptions options;
   options.width = options.height = static_cast<int>(state.range(0));
-  OsmesaRenderer renderer;
-  Image image = DrawMap(scene, renderer, options);
+  if (!HaveRenderer()) {
+    state.SkipWithError("built without OSMesa (-DLOOPBENCH_WITH_OSMESA=OFF)");
+    return;
+  }
+  const std::unique_ptr<Renderer> renderer = MakeRenderer();
+  Image image = DrawMap(scene, *renderer, options);
   for (auto _ : state) {
-    image = DrawMap(scene, renderer, options);
+    image = DrawMap(scene, *renderer, options);
     benchmark::DoNotOptimize(image.rgba.data());
   }
   std::int64_t ink = 0;

@@ -12,12 +12,13 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "loopbench/io/g2o.h"
 #include "loopbench/model/input_error.h"
-#include "loopbench/plots/osmesa_renderer.h"
+#include "loopbench/plots/renderer.h"
 #include "loopbench/plots/scene.h"
 #include "loopbench/sgd/olson.h"
 #include "loopbench/sim/manhattan.h"
@@ -30,6 +31,10 @@ namespace fs = std::filesystem;
 
 // One llvmpipe thread per test process: ctest runs the cases side by side on 2 cores.
 const bool kOneThread = (setenv("LP_NUM_THREADS", "1", 0), true);
+
+// Drawing needs the renderer; a build configured with -DLOOPBENCH_WITH_OSMESA=OFF has none and skips.
+#define SKIP_WITHOUT_RENDERER() \
+  if (!HaveRenderer()) GTEST_SKIP() << "built without OSMesa (-DLOOPBENCH_WITH_OSMESA=OFF)"
 
 std::string Temp(const std::string& name) {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
@@ -84,6 +89,7 @@ TEST(RunIterations, CallsTheObserverAtTheStartAndAfterEveryIteration) {
 }
 
 TEST(DrawMap, FixedContentBoundsOverrideTheScenesOwn) {
+  SKIP_WITHOUT_RENDERER();
   // One landmark at (1, 1) in a fixed 0..10 x 0..10 window: 200x200 px with a 0 px margin puts it at
   // column 20, row 180 (20 px per metre, y up), far from the centre where the scene's own bounds would.
   MapScene scene;
@@ -93,8 +99,8 @@ TEST(DrawMap, FixedContentBoundsOverrideTheScenesOwn) {
   o.margin_px = 0;
   o.scale_bar = false;
   o.content = Bounds{0, 0, 10, 10};
-  OsmesaRenderer renderer;
-  const Image image = DrawMap(scene, renderer, o);
+  const std::unique_ptr<Renderer> renderer = MakeRenderer();
+  const Image image = DrawMap(scene, *renderer, o);
   int red = 0, red_in_box = 0;
   for (int y = 0; y < 200; ++y)
     for (int x = 0; x < 200; ++x) {
@@ -109,6 +115,7 @@ TEST(DrawMap, FixedContentBoundsOverrideTheScenesOwn) {
 }
 
 TEST(FrameWriter, WritesAFrameEveryNIterationsAndTheLastWithFixedBoundsReplacingOldFrames) {
+  SKIP_WITHOUT_RENDERER();
   Problem2D truth;
   Problem2D problem = SmallWorld(&truth);
   FrameOptions o;
@@ -145,6 +152,7 @@ TEST(FrameWriter, WritesAFrameEveryNIterationsAndTheLastWithFixedBoundsReplacing
 }
 
 TEST(FrameWriter, RejectsOddSizesAndZeroEvery) {
+  SKIP_WITHOUT_RENDERER();
   FrameOptions o;
   o.dir = Temp("x");
   std::string why;
@@ -169,6 +177,7 @@ int RunCommand(const std::string& command) {
 }
 
 TEST(FramesCli, SolveWritesTheExpectedFramesForEachIterativeEngine) {
+  SKIP_WITHOUT_RENDERER();
   const std::string world = Temp("world.g2o");
   WriteG2oFile(SmallWorld(), world);
   for (const char* engine : {"sgd", "gauss-seidel", "mlr"}) {
@@ -195,6 +204,7 @@ TEST(FramesCli, SolveWritesTheExpectedFramesForEachIterativeEngine) {
 }
 
 TEST(FramesCli, SolveFrameOptionsAreUsageErrorsWhereTheyDoNotApply) {
+  SKIP_WITHOUT_RENDERER();
   const std::string world = Temp("world.g2o");
   WriteG2oFile(SmallWorld(), world);
   const std::string solve = std::string(LOOPBENCH_CLI) + " solve --in " + world;
@@ -206,6 +216,7 @@ TEST(FramesCli, SolveFrameOptionsAreUsageErrorsWhereTheyDoNotApply) {
 }
 
 TEST(FramesCli, Olson2006WritesSgdFramesOfTheGeneratedWorld) {
+  SKIP_WITHOUT_RENDERER();
   const std::string dir = FreshDir("frames"), out = FreshDir("results");
   ASSERT_EQ(
       RunCommand(std::string(LOOPBENCH_OLSON2006) + " --poses 40 --seconds 0.001 --rotation-noise 0.1 " +

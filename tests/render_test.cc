@@ -19,6 +19,7 @@
 #include "loopbench/plots/floor_plan.h"
 #include "loopbench/plots/osmesa_renderer.h"
 #include "loopbench/plots/png.h"
+#include "loopbench/plots/renderer.h"
 #include "loopbench/plots/scene.h"
 #include "png_read_back.h"
 
@@ -27,6 +28,10 @@ namespace {
 
 // One llvmpipe thread per test process: ctest runs the cases side by side on 2 cores.
 const bool kOneThread = (setenv("LP_NUM_THREADS", "1", 0), true);
+
+// Drawing needs the renderer; a build configured with -DLOOPBENCH_WITH_OSMESA=OFF has none and skips.
+#define SKIP_WITHOUT_RENDERER() \
+  if (!HaveRenderer()) GTEST_SKIP() << "built without OSMesa (-DLOOPBENCH_WITH_OSMESA=OFF)"
 
 // A path unique to the running test; directories are made fresh.
 std::string Temp(const std::string& name) {
@@ -107,6 +112,7 @@ Count CountColour(const Image& image, Colour colour, const std::vector<Box>& box
 }
 
 TEST(OsmesaRenderer, DrawsEachElementWhereItBelongsInItsColour) {
+  SKIP_WITHOUT_RENDERER();
   OsmesaRenderer renderer;
   MapLegend legend;
   const Image image = DrawMap(KnownScene(), renderer, KnownOptions(), &legend);
@@ -154,6 +160,7 @@ TEST(OsmesaRenderer, DrawsEachElementWhereItBelongsInItsColour) {
 }
 
 TEST(OsmesaRenderer, HighYIsAtTheTopOfTheImage) {
+  SKIP_WITHOUT_RENDERER();
   OsmesaRenderer renderer;
   const Image image = DrawMap(KnownScene(), renderer, KnownOptions());
   const double red_row = CountColour(image, palette::kLandmark, {}).mean_row;
@@ -165,6 +172,7 @@ TEST(OsmesaRenderer, HighYIsAtTheTopOfTheImage) {
 }
 
 TEST(OsmesaRenderer, SameSceneSamePixels) {
+  SKIP_WITHOUT_RENDERER();
   OsmesaRenderer first, second;
   const Image a = DrawMap(KnownScene(), first, KnownOptions());
   const Image b = DrawMap(KnownScene(), second, KnownOptions());
@@ -174,6 +182,7 @@ TEST(OsmesaRenderer, SameSceneSamePixels) {
 }
 
 TEST(OsmesaRenderer, RejectsImpossibleSizesAndReportsItsVersion) {
+  SKIP_WITHOUT_RENDERER();
   OsmesaRenderer renderer;
   EXPECT_THROW(renderer.Begin(0, 10, {}, palette::kBackground), std::invalid_argument);
   EXPECT_THROW(renderer.Begin(20000, 10, {}, palette::kBackground), std::invalid_argument);
@@ -211,6 +220,7 @@ using ReadBack = loopbench::testing::PngReadBack;
 ReadBack ReadPngFile(const std::string& path) { return loopbench::testing::ReadPngBack(path); }
 
 TEST(Png, RoundTripsPixelsAndTextChunks) {
+  SKIP_WITHOUT_RENDERER();
   OsmesaRenderer renderer;
   const Image image = DrawMap(KnownScene(), renderer, KnownOptions());
   const std::string path = Temp("map.png");
@@ -301,6 +311,7 @@ const char* kGraph =
     "EDGE_SE2 2 0 -1 1 1.5707963267948966 5 0 0 5 0 5\nEDGE_SE2_XY 2 5 1 -1 10 0 10\n";
 
 TEST(RenderCli, RenderWritesAPngWithProvenance) {
+  SKIP_WITHOUT_RENDERER();
   const std::string in = WriteFile("g.g2o", kGraph),
                     plan = WriteFile("plan.json", R"({"walls": [[-1, -1, 3, -1]]})");
   const std::string out = Temp("map.png");
@@ -320,6 +331,7 @@ TEST(RenderCli, RenderWritesAPngWithProvenance) {
 }
 
 TEST(RenderCli, RenderExitCodes) {
+  SKIP_WITHOUT_RENDERER();
   const std::string in = WriteFile("g.g2o", kGraph), out = Temp("map.png");
   EXPECT_EQ(RunCli("render --help"), 0);
   EXPECT_EQ(RunCli("render --in " + in), 2);  // --out is required
@@ -329,6 +341,30 @@ TEST(RenderCli, RenderExitCodes) {
   EXPECT_EQ(RunCli("render --in " + WriteFile("bad.g2o", "VERTEX_SE2 0 0 zero 0\n") + " --out " + out), 3);
   EXPECT_EQ(RunCli("render --in " + in + " --plan " + WriteFile("plan.json", "{") + " --out " + out), 3);
   EXPECT_EQ(RunCli("render --in " + in + " --out " + Temp("no/such/dir/map.png")), 3);
+}
+
+TEST(RenderCli, OnlyCommandsThatDrawLoadOsmesa) {
+  SKIP_WITHOUT_RENDERER();
+  const std::string in = WriteFile("g.g2o", kGraph);
+  ASSERT_EQ(RunCli("stats " + in, "LD_DEBUG=libs"), 0);
+  EXPECT_EQ(Slurp(Temp("err")).find("libOSMesa"), std::string::npos);
+  ASSERT_EQ(RunCli("render --in " + in + " --out " + Temp("map.png") + " --size 64x64", "LD_DEBUG=libs"), 0);
+  EXPECT_NE(Slurp(Temp("err")).find("libOSMesa"), std::string::npos);  // the check above can see it
+}
+
+TEST(RenderCli, WithoutTheRendererExitsFourSayingWhy) {
+  const std::string in = WriteFile("g.g2o", kGraph), out = Temp("map.png");
+  if (HaveRenderer()) {
+    EXPECT_EQ(RunCli("render --in " + in + " --out " + out, "LOOPBENCH_OSMESA_MODULE=" + Temp("none.so")), 4);
+    EXPECT_NE(Slurp(Temp("err")).find("cannot load the OSMesa module"), std::string::npos)
+        << Slurp(Temp("err"));
+  } else {
+    EXPECT_EQ(RunCli("render --in " + in + " --out " + out), 4);
+    EXPECT_NE(Slurp(Temp("err")).find("built without OSMesa: rebuild with -DLOOPBENCH_WITH_OSMESA=ON"),
+              std::string::npos)
+        << Slurp(Temp("err"));
+  }
+  EXPECT_FALSE(std::filesystem::exists(out));
 }
 
 TEST(RenderCli, VideoNeedsFramesAndFfmpeg) {

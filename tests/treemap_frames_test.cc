@@ -2,8 +2,6 @@
 // observer (never changes the result), TreemapFrameWriter's count, scene and pixels, and `solve --engine
 // treemap --frames` / `treemap_building --frames` run as a user would.
 
-#include "loopbench/experiments/map_snapshot.h"
-
 #include <gtest/gtest.h>
 #include <png.h>
 #include <sys/wait.h>
@@ -18,9 +16,11 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
+#include "loopbench/experiments/map_snapshot.h"
 #include "loopbench/io/g2o.h"
 #include "loopbench/model/problem2d_builder.h"
 #include "loopbench/plots/growing_map_frames.h"
+#include "loopbench/plots/renderer.h"
 #include "loopbench/sim/small_world.h"
 #include "loopbench/treemap/solve.h"
 #include "png_read_back.h"
@@ -32,6 +32,10 @@ namespace fs = std::filesystem;
 
 // One llvmpipe thread per test process: ctest runs the cases side by side on 2 cores.
 const bool kOneThread = (setenv("LP_NUM_THREADS", "1", 0), true);
+
+// Drawing needs the renderer; a build configured with -DLOOPBENCH_WITH_OSMESA=OFF has none and skips.
+#define SKIP_WITHOUT_RENDERER() \
+  if (!HaveRenderer()) GTEST_SKIP() << "built without OSMesa (-DLOOPBENCH_WITH_OSMESA=OFF)"
 
 std::string Temp(const std::string& name) {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
@@ -121,6 +125,7 @@ Problem2D ThreePoses() {
 }
 
 TEST(GrowingMapFrameWriter, DrawsAHandMadeSnapshotWithoutAnEngine) {
+  SKIP_WITHOUT_RENDERER();
   const Problem2D problem = ThreePoses();
   Problem2D truth = problem;
   truth.points[0].estimate = Vector2(2, 3);
@@ -178,6 +183,7 @@ TEST(GrowingMapFrameWriter, DrawsAHandMadeSnapshotWithoutAnEngine) {
 }
 
 TEST(TreemapFrameWriter, WritesCeilStepsOverEveryFramesOfAGrowingPathWithoutChangingTheResult) {
+  SKIP_WITHOUT_RENDERER();
   const SmallWorld world = World();
   const Problem2D truth = Truth(world);
   const int steps = static_cast<int>(world.problem.poses.size());
@@ -245,6 +251,7 @@ TEST(TreemapFrameWriter, WritesCeilStepsOverEveryFramesOfAGrowingPathWithoutChan
 }
 
 TEST(TreemapFrameWriter, DrawsTheFloorPlanAndRejectsAStepTwice) {
+  SKIP_WITHOUT_RENDERER();
   const SmallWorld world = World();
   FloorPlan plan;
   plan.walls = {{Vector2(-5, -5), Vector2(5, -5)}, {Vector2(5, -5), Vector2(5, 5)}};
@@ -286,6 +293,7 @@ std::string ReadText(const std::string& path) {
 }
 
 TEST(TreemapFramesCli, SolveWritesFramesAndTheSameMapAsWithout) {
+  SKIP_WITHOUT_RENDERER();
   const SmallWorld world = World();
   const std::string in = Temp("world.g2o"), truth = Temp("truth.g2o"), plan = Temp("plan.json");
   WriteG2oFile(world.problem, in);
@@ -321,6 +329,7 @@ TEST(TreemapFramesCli, SolveWritesFramesAndTheSameMapAsWithout) {
 }
 
 TEST(TreemapFramesCli, FrameOptionsAreUsageErrorsWhereTheyDoNotApply) {
+  SKIP_WITHOUT_RENDERER();
   const std::string in = Temp("world.g2o");
   WriteG2oFile(World().problem, in);
   const std::string solve = std::string(LOOPBENCH_CLI) + " solve --in " + in;
@@ -332,6 +341,7 @@ TEST(TreemapFramesCli, FrameOptionsAreUsageErrorsWhereTheyDoNotApply) {
 }
 
 TEST(TreemapFramesCli, TreemapBuildingWritesFramesPerVariant) {
+  SKIP_WITHOUT_RENDERER();
   const SmallWorld world = World();
   const std::string in = Temp("world.g2o"), truth = Temp("truth.g2o");
   WriteG2oFile(world.problem, in);

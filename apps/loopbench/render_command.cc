@@ -14,6 +14,7 @@
 #include <future>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string_view>
 
@@ -21,8 +22,8 @@
 #include "common.h"
 #include "loopbench/model/input_error.h"
 #include "loopbench/plots/floor_plan.h"
-#include "loopbench/plots/osmesa_renderer.h"
 #include "loopbench/plots/png.h"
+#include "loopbench/plots/renderer.h"
 #include "loopbench/plots/scene.h"
 #include "loopbench/report/build_info.h"
 #include "loopbench/report/sha256.h"
@@ -69,11 +70,11 @@ std::string FindOnPath(const std::string& name) {
   return "";
 }
 
-}  // namespace
-
-int RunRender(const RenderCommandOptions& o) {
+// RunRender's body; throws RendererUnavailable in a build that cannot draw.
+int Render(const RenderCommandOptions& o) {
   int width = 0, height = 0;
   ParseSize(o.size, &width, &height);
+  const std::unique_ptr<Renderer> renderer = MakeRenderer();  // before the work, in a build without one
 
   // Hashing the inputs and reading the truth run beside reading the input and drawing (2-core machines).
   auto hashes = std::async(std::launch::async, [&o] {
@@ -98,15 +99,14 @@ int RunRender(const RenderCommandOptions& o) {
   DrawMapOptions draw;
   draw.width = width;
   draw.height = height;
-  OsmesaRenderer renderer;
   MapLegend legend;
-  const Image image = DrawMap(scene, renderer, draw, &legend);
+  const Image image = DrawMap(scene, *renderer, draw, &legend);
 
   const BuildInfo& build = GetBuildInfo();
   std::map<std::string, std::string> text = legend.TextChunks();
   text.merge(hashes.get());
   text["Software"] = "loopbench " + build.version;
-  text["Renderer"] = OsmesaVersion();
+  text["Renderer"] = RendererVersion();
   text["git_sha"] = build.git_sha;
   text["Caption"] = scene.caption;
   text["input"] = o.in;
@@ -119,6 +119,17 @@ int RunRender(const RenderCommandOptions& o) {
   WritePng(image, o.out, text);
   Progress("loopbench render: wrote " + o.out);
   return 0;
+}
+
+}  // namespace
+
+int RunRender(const RenderCommandOptions& o) {
+  try {
+    return Render(o);
+  } catch (const RendererUnavailable& e) {
+    std::cerr << "loopbench: error: " << e.what() << "\n";
+    return kExitMissingTool;
+  }
 }
 
 int RunVideo(const VideoCommandOptions& o) {

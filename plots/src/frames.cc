@@ -8,7 +8,6 @@
 #include <system_error>
 
 #include "loopbench/model/input_error.h"
-#include "loopbench/plots/osmesa_renderer.h"
 #include "loopbench/plots/png.h"
 
 namespace loopbench {
@@ -63,6 +62,7 @@ std::map<std::string, std::string> ProvenanceText(const nlohmann::json& provenan
 FrameWriter::FrameWriter(FrameOptions options, const Bounds& world, const Problem2D* truth)
     : options_(std::move(options)), world_(world), truth_(truth) {
   if (std::string why; !options_.IsValid(&why)) throw std::invalid_argument("FrameOptions: " + why);
+  renderer_ = MakeRenderer();  // a build without one fails here, before the engine runs
   std::error_code ec;
   std::filesystem::create_directories(options_.dir, ec);
   if (ec || !std::filesystem::is_directory(options_.dir))
@@ -96,13 +96,12 @@ void FrameWriter::Write(const Problem2D& problem, const TracePoint& point) {
   draw.width = options_.width;
   draw.height = options_.height;
   draw.content = world_;
-  OsmesaRenderer renderer;
   MapLegend legend;
-  const Image image = DrawMap(scene, renderer, draw, &legend);
+  const Image image = DrawMap(scene, *renderer_, draw, &legend);
 
   std::map<std::string, std::string> text = options_.text;
   text.merge(legend.TextChunks());
-  text["Renderer"] = OsmesaVersion();
+  text["Renderer"] = RendererVersion();
   text["frame"] = std::to_string(frames_);
   text["iteration"] = std::to_string(point.iteration);
   text["seconds"] = Number(point.seconds);

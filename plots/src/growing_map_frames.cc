@@ -9,7 +9,6 @@
 #include <system_error>
 
 #include "loopbench/model/input_error.h"
-#include "loopbench/plots/osmesa_renderer.h"
 #include "loopbench/plots/png.h"
 
 namespace loopbench {
@@ -65,6 +64,7 @@ GrowingMapFrameWriter::GrowingMapFrameWriter(FrameOptions options, const Problem
       source_(problem.source),
       total_steps_(static_cast<int>(problem.poses.size())) {
   if (std::string why; !options_.IsValid(&why)) throw std::invalid_argument("FrameOptions: " + why);
+  renderer_ = MakeRenderer();  // a build without one fails here, before the engine runs
   const size_t n = problem.poses.size(), m = problem.points.size();
   truth_pose_.assign(n, Vector2(kNaN, kNaN));
   truth_point_.assign(m, Vector2(kNaN, kNaN));
@@ -158,8 +158,7 @@ void GrowingMapFrameWriter::Write(const MapSnapshot& snapshot) {
   const float k = draw.line_scale;
   const double metres_per_pixel =
       FitBounds(world_, draw.width, draw.height, draw.margin_px).width() / draw.width;
-  OsmesaRenderer osmesa;
-  OverlayRenderer renderer(osmesa, [&](Renderer& r, const Bounds& world) {
+  OverlayRenderer renderer(*renderer_, [&](Renderer& r, const Bounds& world) {
     std::vector<Segment> rays;
     for (const Vector2& end : snapshot.current_rays) rays.push_back({current.translation(), end});
     if (!rays.empty()) r.DrawLines(rays, palette::kCurrentPose, 1.0f * k);
@@ -186,7 +185,7 @@ void GrowingMapFrameWriter::Write(const MapSnapshot& snapshot) {
   text.merge(legend.TextChunks());
   text["Legend"] += ", current pose (dot, heading, rays to its observations) and progress bar " +
                     Hex(palette::kCurrentPose);
-  text["Renderer"] = OsmesaVersion();
+  text["Renderer"] = RendererVersion();
   text["frame"] = std::to_string(frames_);
   for (const auto& [key, value] : snapshot.text) text[key] = value;
   text["step"] = std::to_string(snapshot.steps);

@@ -1,69 +1,78 @@
 #include "loopbench/plots/osmesa_renderer.h"
 
-#include <GL/gl.h>
-#include <GL/osmesa.h>
+#include <dlfcn.h>
 
-#include <algorithm>
-#include <cmath>
-#include <cstdio>
 #include <cstdlib>
-#include <cstring>
-#include <mutex>
+#include <filesystem>
+#include <memory>
 #include <stdexcept>
+
+#include "osmesa_module.h"
 
 namespace loopbench {
 namespace {
 
 constexpr int kMaxSize = 16384;  // OSMESA_MAX_WIDTH / OSMESA_MAX_HEIGHT
+constexpr const char* kModuleName = "libloopbench_osmesa.so";
 
-struct Context {
-  OSMesaContext osmesa = nullptr;
-  std::mutex mutex;                  // guards everything here
-  std::vector<std::uint8_t> pixels;  // the OSMesa colour buffer, kept so that frames reuse its pages
+struct Module {
+  LoopbenchGlDrawFn draw = nullptr;
+  LoopbenchGlVersionFn version = nullptr;
+  std::string error;  // why it could not be loaded (then draw is null)
 };
 
-// The process's one context, made on first use and kept until exit.
-Context& TheContext() {
-  static Context* context = [] {
-    auto* c = new Context;
-    setenv("LP_NUM_THREADS", "1", /*overwrite=*/0);  // see the header
-    c->osmesa =
-        OSMesaCreateContextExt(OSMESA_RGBA, /*depthBits=*/0, /*stencilBits=*/0, /*accumBits=*/0, nullptr);
-    return c;
-  }();
-  if (context->osmesa == nullptr) throw std::runtime_error("OSMesa: cannot create an off-screen GL context");
-  return *context;
+#if LOOPBENCH_WITH_OSMESA
+// Where the module may be: $LOOPBENCH_OSMESA_MODULE, next to the executable, the build tree.
+std::vector<std::string> Candidates() {
+  std::vector<std::string> paths;
+  if (const char* env = std::getenv("LOOPBENCH_OSMESA_MODULE"); env != nullptr && *env != '\0') return {env};
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) paths.push_back((exe.parent_path() / kModuleName).string());
+  paths.push_back(LOOPBENCH_OSMESA_MODULE_PATH);
+  return paths;
 }
 
-// Locks the context and makes it current on a width x height buffer for the lifetime of this object;
-// releases it afterwards so that another thread can take it.
-class CurrentContext {
- public:
-  CurrentContext(int width, int height) : context_(TheContext()), lock_(context_.mutex) {
-    const size_t bytes = static_cast<size_t>(width) * height * 4;
-    if (context_.pixels.size() < bytes) context_.pixels.resize(bytes);
-    if (!OSMesaMakeCurrent(context_.osmesa, context_.pixels.data(), GL_UNSIGNED_BYTE, width, height))
-      throw std::runtime_error("OSMesa: cannot make the context current");
+Module Load() {
+  Module m;
+  m.error = "cannot load the OSMesa module";
+  for (const std::string& path : Candidates()) {
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) {
+      m.error += "; " + path + ": no such file";
+      continue;
+    }
+    // Never closed: the context lives until exit.
+    void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (handle == nullptr) {
+      const char* why = dlerror();
+      m.error += "; " + std::string(why ? why : path);
+      continue;
+    }
+    auto abi = reinterpret_cast<LoopbenchGlAbiFn>(dlsym(handle, LOOPBENCH_GL_ABI_SYMBOL));
+    if (abi == nullptr || abi() != kLoopbenchGlAbi) {
+      m.error += "; " + path + ": not a loopbench OSMesa module of this version";
+      continue;
+    }
+    m.draw = reinterpret_cast<LoopbenchGlDrawFn>(dlsym(handle, LOOPBENCH_GL_DRAW_SYMBOL));
+    m.version = reinterpret_cast<LoopbenchGlVersionFn>(dlsym(handle, LOOPBENCH_GL_VERSION_SYMBOL));
+    if (m.draw != nullptr && m.version != nullptr) return m;
+    m.draw = nullptr;
+    m.error += "; " + path + ": entry points missing";
   }
-  ~CurrentContext() { OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0); }
-  CurrentContext(const CurrentContext&) = delete;
-  CurrentContext& operator=(const CurrentContext&) = delete;
+  return m;
+}
+#endif
 
-  const std::uint8_t* pixels() const { return context_.pixels.data(); }
-
- private:
-  Context& context_;
-  std::lock_guard<std::mutex> lock_;
-};
-
-void CheckGl(const char* where) {
-  const GLenum error = glGetError();
-  if (error == GL_NO_ERROR) return;
-  while (glGetError() != GL_NO_ERROR) {
-  }
-  char text[96];
-  std::snprintf(text, sizeof text, "OpenGL error 0x%04x in %s", static_cast<unsigned>(error), where);
-  throw std::runtime_error(text);
+// The module, loaded once per process (thread-safe); throws RendererUnavailable when it cannot be.
+const Module& TheModule() {
+#if LOOPBENCH_WITH_OSMESA
+  static const Module module = Load();
+  if (module.draw == nullptr) throw RendererUnavailable(module.error);
+  return module;
+#else
+  throw RendererUnavailable("built without OSMesa: rebuild with -DLOOPBENCH_WITH_OSMESA=ON");
+#endif
 }
 
 }  // namespace
@@ -116,77 +125,44 @@ void OsmesaRenderer::DrawPoints(std::span<const Vector2> points, Colour colour, 
 Image OsmesaRenderer::Finish() {
   if (!begun_) throw std::logic_error("OsmesaRenderer: Finish before Begin");
   begun_ = false;
-  // Supersampling factor: 2 when the doubled size fits OSMesa's limit.
-  const int f = 2 * width_ <= kMaxSize && 2 * height_ <= kMaxSize ? 2 : 1;
-  const int w = f * width_, h = f * height_;
+  const Module& module = TheModule();
+  std::vector<LoopbenchGlBatch> batches;
+  batches.reserve(batches_.size());
+  for (const Batch& b : batches_) {
+    batches.push_back({b.kind == Kind::kPoints ? kLoopbenchGlPoints : kLoopbenchGlLines,
+                       {b.colour.r, b.colour.g, b.colour.b, b.colour.a},
+                       b.size,
+                       b.xy.data(),
+                       b.xy.size() / 2});
+  }
   Image image;
   image.width = width_;
   image.height = height_;
   image.rgba.resize(static_cast<size_t>(width_) * height_ * 4);
-  {
-    CurrentContext current(w, h);
-    glViewport(0, 0, w, h);
-    glMatrixMode(GL_PROJECTION);
-    glLoadIdentity();
-    glOrtho(0, width_, 0, height_, -1, 1);  // batches hold output-pixel coordinates
-    glMatrixMode(GL_MODELVIEW);
-    glLoadIdentity();
-    glDisable(GL_DEPTH_TEST);
-    glEnable(GL_POINT_SMOOTH);  // round dots
-    glEnable(GL_BLEND);         // for the dots' smooth edges and colours with alpha < 255
-    glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
-    glClearColor(background_.r / 255.0f, background_.g / 255.0f, background_.b / 255.0f,
-                 background_.a / 255.0f);
-    glClear(GL_COLOR_BUFFER_BIT);
-    glEnableClientState(GL_VERTEX_ARRAY);
-    for (const Batch& batch : batches_) {
-      glColor4ub(batch.colour.r, batch.colour.g, batch.colour.b, batch.colour.a);
-      glVertexPointer(2, GL_FLOAT, 0, batch.xy.data());
-      const auto count = static_cast<GLsizei>(batch.xy.size() / 2);
-      if (batch.kind == Kind::kLines) {
-        glLineWidth(batch.size * static_cast<float>(f));
-        glDrawArrays(GL_LINES, 0, count);
-      } else {
-        glPointSize(batch.size * static_cast<float>(f));
-        glDrawArrays(GL_POINTS, 0, count);
-      }
-    }
-    glDisableClientState(GL_VERTEX_ARRAY);
-    glFinish();
-    CheckGl("drawing");
-
-    // Rows of the OSMesa buffer are bottom-up (OSMESA_Y_UP); the image's are top-down. Average each f x f
-    // block (rounding to nearest).
-    GLint y_up = 1;
-    OSMesaGetIntegerv(OSMESA_Y_UP, &y_up);
-    const std::uint8_t* pixels = current.pixels();
-    const size_t out_row = static_cast<size_t>(width_) * 4, in_row = static_cast<size_t>(w) * 4;
-    for (int y = 0; y < height_; ++y) {
-      const int block = y_up ? height_ - 1 - y : y;
-      std::uint8_t* out = &image.rgba[y * out_row];
-      const std::uint8_t* a = pixels + static_cast<size_t>(block) * f * in_row;
-      if (f == 1) {
-        std::memcpy(out, a, out_row);
-        continue;
-      }
-      const std::uint8_t* b = a + in_row;
-      for (size_t x = 0; x < out_row; ++x) {
-        const size_t i = (x >> 2) * 8 + (x & 3);
-        out[x] = static_cast<std::uint8_t>((a[i] + a[i + 4] + b[i] + b[i + 4] + 2) >> 2);
-      }
-    }
-  }
+  const LoopbenchGlImage request{
+      width_,         height_,        {background_.r, background_.g, background_.b, background_.a},
+      batches.data(), batches.size(), image.rgba.data()};
+  char error[256] = "";
+  const int failed = module.draw(&request, error, sizeof error);
   batches_.clear();
+  if (failed) throw std::runtime_error(error);
   return image;
 }
 
+std::unique_ptr<Renderer> MakeRenderer() {
+  if (!HaveRenderer()) TheModule();  // throws the build's reason
+  return std::make_unique<OsmesaRenderer>();
+}
+
+bool HaveRenderer() { return LOOPBENCH_WITH_OSMESA != 0; }
+
+std::string RendererVersion() { return OsmesaVersion(); }
+
 std::string OsmesaVersion() {
-  CurrentContext current(1, 1);
-  auto text = [](GLenum name) {
-    const auto* s = reinterpret_cast<const char*>(glGetString(name));
-    return std::string(s ? s : "?");
-  };
-  return text(GL_VERSION) + " / " + text(GL_RENDERER);
+  const Module& module = TheModule();
+  char version[256] = "", error[256] = "";
+  if (module.version(version, sizeof version, error, sizeof error) != 0) throw std::runtime_error(error);
+  return version;
 }
 
 }  // namespace loopbench

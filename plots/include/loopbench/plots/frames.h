@@ -11,6 +11,7 @@
 // iterations does cool the caches a little: time with frames off).
 
 #include <map>
+#include <memory>
 #include <nlohmann/json_fwd.hpp>
 #include <string>
 
@@ -45,7 +46,7 @@ class FrameWriter {
  public:
   // Removes frame_00000.png, frame_00001.png, ... left in the directory by an earlier run (up to the first
   // gap; other files are kept). Throws std::invalid_argument for invalid options and InputError when the
-  // directory cannot be made.
+  // directory cannot be made, RendererUnavailable when the build cannot draw.
   // With `truth` (same pose ids), its trajectory is drawn under every frame; it must outlive the writer.
   FrameWriter(FrameOptions options, const Bounds& world, const Problem2D* truth = nullptr);
 
@@ -65,6 +66,7 @@ class FrameWriter {
   FrameOptions options_;
   Bounds world_;
   const Problem2D* truth_;
+  std::unique_ptr<Renderer> renderer_;
   int frames_ = 0;
   int last_iteration_ = -1;
 };

@@ -8,6 +8,7 @@
 // the current pose with its heading and rays), the truth of what has been seen and the plan underneath,
 // and a progress bar. What frames show and when: docs/figures.md §Video frames.
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -59,6 +60,7 @@ class GrowingMapFrameWriter {
   std::vector<Segment> walls_, doors_;
   std::vector<Vector2> truth_pose_;   // by pose index (NaN: not in the truth)
   std::vector<Vector2> truth_point_;  // by point index
+  std::unique_ptr<Renderer> renderer_;
   int frames_ = 0;
 };
 

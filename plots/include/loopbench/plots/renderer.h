@@ -12,7 +12,10 @@
 // pixels. Later draws cover earlier ones.
 
 #include <cstdint>
+#include <memory>
 #include <span>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "loopbench/geometry/se2.h"
@@ -77,5 +80,23 @@ class Renderer {
   // Ends the image and returns it.
   virtual Image Finish() = 0;
 };
+
+// This build cannot draw: it was configured with -DLOOPBENCH_WITH_OSMESA=OFF, or the back-end's module
+// cannot be loaded. what() says which, and what to do.
+class RendererUnavailable : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// The build's back-end (OsmesaRenderer), which loads libOSMesa on its first image, not before. Throws
+// RendererUnavailable in a build without OSMesa ("built without OSMesa: rebuild with
+// -DLOOPBENCH_WITH_OSMESA=ON").
+std::unique_ptr<Renderer> MakeRenderer();
+// False when MakeRenderer would throw because the build has no back-end (tests skip on it). True does not
+// load anything yet: the module may still be missing at the first image.
+bool HaveRenderer();
+// The back-end's name and version for PNG "Renderer" chunks (OsmesaVersion()); loads it. Throws as
+// OsmesaRenderer::Finish.
+std::string RendererVersion();
 
 }  // namespace loopbench

@@ -40,12 +40,12 @@ class Slam2DMapTracker {
   std::vector<std::vector<int>> edges_of_;      // pose index -> edges touching it
   std::vector<std::vector<int>> landmarks_of_;  // pose index -> points it observes
   std::vector<int> edge_from_, edge_to_;
-  std::vector<bool> odometry_;                // per edge
-  std::vector<int> poses_;                    // in step order
-  std::vector<int> position_;                 // pose index -> position in poses_ (-1: not seen)
-  std::vector<char> point_seen_;              // by point index
-  std::vector<int> edges_;                    // edges whose both ends are seen, in order of appearance
-  std::vector<int> points_;                   // in order of first observation
+  std::vector<bool> odometry_;    // per edge
+  std::vector<int> poses_;        // in step order
+  std::vector<int> position_;     // pose index -> position in poses_ (-1: not seen)
+  std::vector<char> point_seen_;  // by point index
+  std::vector<int> edges_;        // edges whose both ends are seen, in order of appearance
+  std::vector<int> points_;       // in order of first observation
 };
 
 // Frames of treemap's growing map (`solve --engine treemap --frames`, `treemap_building --frames`): a
