@@ -1,21 +1,8 @@
 // treemap_building_benchmark: the treemap 2-D SLAM driver on the generated 29-room building (seed 1; the
 // world of experiments/treemap_building), apart from the gated perf_suite so that its baseline is not
-// touched. Variants as in the experiment: 0 exact (every pose kept), 1 default (old poses marginalised by
-// joins), 2 sparsified.
-//
-//   BM_BuildingStep:         one driver step in the middle of the run. The driver cannot be copied (the
-//                            backend's hook points at it), so every iteration builds a fresh driver and
-//                            replays the steps before the middle untimed; the timed step therefore always
-//                            starts from the same state. Manual time: the driver's own timed parts of that
-//                            step (bookkeeping, relinearisation, update, estimate; experiment's definition).
-//                            A fixed iteration count, since each replay costs half a run.
-//   BM_BuildingFullEstimate: Treemap::Estimate of every variable at the end of the run (up-to-date tree:
-//                            back-substitution only).
-//   BM_BuildingRun:          every step of the run, then a full estimate.
-//
-// Counters come from the benchmark's own deterministic work (the tree is the same on every iteration):
-// qr_count, list_updates and back_substitutions deltas over the timed part, leaves, height, largest_node,
-// largest_passed, memory_bytes of the tree after it, and the heap allocations of one untimed repeat.
+// touched. Variants 0 exact, 1 default, 2 sparsified. BM_BuildingStep (one step in the middle, replayed
+// from the same state; manual time), BM_BuildingFullEstimate, BM_BuildingRun; the benchmarks and their
+// counters: docs/performance.md §treemap_building_benchmark.
 
 #include <benchmark/benchmark.h>
 
@@ -31,23 +18,10 @@
 namespace loopbench {
 namespace {
 
-// The robot's steps, cut as treemap/solve.h cuts them (the building's poses are in id order, each linked
-// to the previous one by odometry).
-const std::vector<Slam2DStep>& Steps() {
-  static const std::vector<Slam2DStep> steps = [] {
-    const Problem2D problem = GenerateBuilding(BuildingOptions{}).problem;
-    std::vector<Slam2DStep> s(problem.poses.size());
-    for (size_t k = 0; k < s.size(); ++k) {
-      s[k].pose = static_cast<int>(k);
-      s[k].first_pose = problem.poses[k].estimate;
-    }
-    for (const PoseEdge& e : problem.edges)
-      s[static_cast<size_t>(std::max(e.from, e.to))].links.push_back(
-          {e.from, e.to, e.measurement, e.information});
-    for (const Observation& o : problem.observations)
-      s[static_cast<size_t>(o.pose)].observations.push_back({o.point, o.measurement, o.information});
-    return s;
-  }();
+// The robot's steps (model/step.h; the building's poses are in id order, each linked to the previous one by
+// odometry).
+const std::vector<Step>& Steps() {
+  static const std::vector<Step> steps = RobotSteps(GenerateBuilding(BuildingOptions{}).problem);
   return steps;
 }
 

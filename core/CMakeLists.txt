@@ -8,6 +8,7 @@ add_library(loopbench_core STATIC
   src/model/chi2.cc
   src/model/initialise.cc
   src/model/iterative.cc
+  src/model/step.cc
   src/relax/gauss_seidel.cc
   src/relax/mlr.cc
   src/sgd/olson.cc
@@ -33,6 +34,7 @@ add_library(loopbench_core STATIC
   src/ceres/ground_truth.cc
   src/ceres/ground_truth_json.cc
   src/ceres/linear_solve.cc
+  src/engine/registry.cc
 )
 add_library(loopbench::core ALIAS loopbench_core)
 target_include_directories(loopbench_core

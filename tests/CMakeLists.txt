@@ -120,6 +120,7 @@ loopbench_test(lumped_test)
 loopbench_test(treemap_backend_test loopbench::test_support)
 loopbench_test(treemap_driver_test loopbench::test_support)
 loopbench_test(ekf_test)
+loopbench_test(engine_registry_test)
 
 # The performance gate (scripts/bench_compare.py), with Debian's python3 and python3-scipy (setup.sh).
 add_test(NAME BenchCompare.Gate COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/bench_compare_test.py)
@@ -152,9 +153,7 @@ add_test(NAME Plots.IncludesNoEngineHeader
 set_tests_properties(Plots.IncludesNoEngineHeader PROPERTIES WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} LABELS unit)
 # treemap_building --laps: the repeated tour and its per-lap worst-case cost.
 loopbench_test(treemap_building_laps_test)
-target_link_libraries(treemap_building_laps_test PRIVATE nlohmann_json::nlohmann_json)
-target_compile_definitions(treemap_building_laps_test PRIVATE LOOPBENCH_TREEMAP_BUILDING="$<TARGET_FILE:treemap_building>")
-add_dependencies(treemap_building_laps_test treemap_building)
+target_link_libraries(treemap_building_laps_test PRIVATE loopbench::treemap_building)
 
 # The chart scripts (plots/charts), with Debian's python3 and python3-matplotlib; skipped without matplotlib.
 add_test(NAME Charts.Python COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/charts_test.py)
@@ -170,9 +169,7 @@ if(NOT LOOPBENCH_SANITIZE)
 endif()
 # million_loop's JSON layout on one story (a few seconds).
 loopbench_test(million_loop_json_test)
-target_link_libraries(million_loop_json_test PRIVATE nlohmann_json::nlohmann_json)
-target_compile_definitions(million_loop_json_test PRIVATE LOOPBENCH_MILLION_LOOP="$<TARGET_FILE:million_loop>")
-add_dependencies(million_loop_json_test million_loop)
+target_link_libraries(million_loop_json_test PRIVATE loopbench::million_loop)
 add_test(NAME MillionLoop.RejectsBadOptions COMMAND million_loop --towers 0 --out ${CMAKE_CURRENT_BINARY_DIR}/x)
 set_tests_properties(MillionLoop.RejectsBadOptions PROPERTIES PASS_REGULAR_EXPRESSION "million_loop: towers must be"
                                                           LABELS integration)

@@ -209,4 +209,25 @@ TEST(Cli, TreemapSolveWritesTheReportKeysAndAPerStepTrace) {
   EXPECT_EQ(RunCli("solve --engine sgd --window 2 --in " + world).exit_code, 2);
 }
 
+// The EKF through the command: a landmark world driven once (no loop closures) solves; a pose graph with
+// loop closures, or an option it does not read, is a usage error.
+TEST(Cli, EkfSolvesAnOdometryLandmarkWorldAndRejectsLoops) {
+  const std::string dir = Temp("ekf_world"), report = Temp("ekf_report.json");
+  ASSERT_EQ(RunCli("generate small --poses 60 --landmarks 0 --seed 4 --out " + dir).exit_code, 0);
+  const std::string loops = dir + "/world.g2o";
+  EXPECT_EQ(RunCli("solve --engine ekf --in " + loops).exit_code, 2);
+  const std::string line = Temp("ekf_line.g2o");
+  std::ofstream(line) << "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1.1 0 0\nVERTEX_SE2 2 2.05 0.1 0\nVERTEX_XY 3 1.5 1.2\n"
+                         "EDGE_SE2 0 1 1 0 0 100 0 0 100 0 100\nEDGE_SE2 1 2 1 0 0 100 0 0 100 0 100\n"
+                         "EDGE_SE2_XY 0 3 1.5 1 10 0 10\nEDGE_SE2_XY 1 3 0.5 1 10 0 10\n"
+                         "EDGE_SE2_XY 2 3 -0.5 1 10 0 10\n";
+  const Result r = RunCli("solve --engine ekf --in " + line + " --report " + report);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(Slurp(report));
+  EXPECT_EQ(j["engine"], "ekf");
+  EXPECT_EQ(j["iterations"], 3);
+  EXPECT_LT(j["final_chi2"].get<double>(), j["initial_chi2"].get<double>());
+  EXPECT_EQ(RunCli("solve --engine ekf --window 2 --in " + line).exit_code, 2);
+}
+
 }  // namespace

@@ -167,9 +167,9 @@ TEST(EkfSlam2D, LinearGaussianCaseEqualsBatchLeastSquares) {
 // order per pose.
 EkfSlam2D RunEkf(const Problem2D& p, const EkfOptions& options) {
   EkfSlam2D ekf(options, p.poses.at(0).estimate);
-  std::vector<std::vector<EkfObservation>> seen(p.poses.size());
+  std::vector<std::vector<Observation>> seen(p.poses.size());
   for (const Observation& o : p.observations)
-    seen[static_cast<size_t>(o.pose)].push_back({o.point, o.measurement, o.information});
+    seen[static_cast<size_t>(o.pose)].push_back(o);
   std::vector<const PoseEdge*> odometry(p.poses.size(), nullptr);
   for (const PoseEdge& e : p.edges) {
     EXPECT_EQ(e.to, e.from + 1) << "not an odometry chain";
@@ -310,7 +310,7 @@ TEST(EkfSlam2D, CountsItsWorkAndCovarianceMemory) {
 TEST(EkfSlam2D, LandmarkSeenTwiceInOneStepIsAddedOnceThenUpdated) {
   EkfSlam2D ekf(EkfOptions{}, SE2(0, 0, 0));
   const Matrix2 info = 100 * Matrix2::Identity();
-  ekf.Observe({{5, Vector2(1.0, 0.0), info}, {5, Vector2(1.02, 0.0), info}});
+  ekf.Observe({{0, 5, Vector2(1.0, 0.0), info}, {0, 5, Vector2(1.02, 0.0), info}});
   EXPECT_EQ(ekf.summary().augmentations, 1);
   EXPECT_EQ(ekf.summary().updates, 1);
   // Pose exactly known: the two equally weighted sightings average.
@@ -327,12 +327,12 @@ TEST(EkfSlam2D, RejectsBadInput) {
   bad.first_pose_covariance = -Matrix3::Identity();
   EXPECT_THROW(EkfSlam2D(bad, SE2()), std::invalid_argument);
   EkfSlam2D ekf(EkfOptions{}, SE2());
-  EXPECT_THROW(ekf.Observe({{-1, Vector2(1, 0), Matrix2::Identity()}}), std::invalid_argument);
+  EXPECT_THROW(ekf.Observe({{0, -1, Vector2(1, 0), Matrix2::Identity()}}), std::invalid_argument);
   Matrix2 not_pd;
   not_pd << 1, 2, 2, 1;
-  EXPECT_THROW(ekf.Observe({{1, Vector2(1, 0), not_pd}}), std::invalid_argument);
+  EXPECT_THROW(ekf.Observe({{0, 1, Vector2(1, 0), not_pd}}), std::invalid_argument);
   EXPECT_THROW(ekf.Predict(SE2(1, 0, 0), -Matrix3::Identity()), std::invalid_argument);
-  ekf.Observe({{1, Vector2(1, 0), Matrix2::Identity()}});
+  ekf.Observe({{0, 1, Vector2(1, 0), Matrix2::Identity()}});
   EXPECT_THROW(ekf.AugmentLandmark(1, Vector2::Zero(), Matrix23::Zero(), Matrix2::Identity()),
                std::invalid_argument);
   EXPECT_THROW(ekf.Landmark(2), std::out_of_range);

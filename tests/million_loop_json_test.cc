@@ -2,7 +2,6 @@
 // --block steps, and the totals they must agree with.
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -11,17 +10,21 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "million_loop.h"
+
 namespace loopbench {
 namespace {
 
 TEST(MillionLoopJson, WritesOneColumnEntryPerBlock) {
   const std::string out = ::testing::TempDir() + "/million_loop_json_test";
   std::filesystem::remove_all(out);
-  const std::string command = std::string(LOOPBENCH_MILLION_LOOP) +
-                              " --towers 1 --stories 1 --block 1000 --memory-walk-every 100000 --out " + out +
-                              " >" + out + ".stdout 2>" + out + ".stderr";
-  const int status = std::system(command.c_str());
-  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << command;
+  million_loop::Options o;
+  o.world.towers = 1;
+  o.world.stories = 1;
+  o.block = 1000;
+  o.memory_walk_every = 100000;
+  o.out_dir = out;
+  million_loop::Run(o);
   const nlohmann::json r = nlohmann::json::parse(std::ifstream(out + "/million_loop.json"));
   const int steps = r["totals"]["steps"];
   const nlohmann::json& blocks = r["blocks"];

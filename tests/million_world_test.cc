@@ -70,15 +70,15 @@ TEST(MillionWorld, SameOptionsGiveTheSameStepsBitForBit) {
     ASSERT_TRUE(b.Next(&sb));
     ASSERT_TRUE(c.Next(&sc));
     ASSERT_EQ(sa.true_pose.x(), sb.true_pose.x());
-    ASSERT_EQ(sa.odometry.theta(), sb.odometry.theta());
-    ASSERT_EQ(sa.odometry_information, sb.odometry_information);
+    ASSERT_EQ(sa.odometry().theta(), sb.odometry().theta());
+    ASSERT_EQ(sa.odometry_information(), sb.odometry_information());
     ASSERT_EQ(sa.observations.size(), sb.observations.size());
     for (size_t i = 0; i < sa.observations.size(); ++i) {
-      ASSERT_EQ(sa.observations[i].landmark, sb.observations[i].landmark);
+      ASSERT_EQ(sa.observations[i].point, sb.observations[i].point);
       ASSERT_EQ(sa.observations[i].measurement, sb.observations[i].measurement);
       ASSERT_EQ(sa.observations[i].information, sb.observations[i].information);
     }
-    differs = differs || sa.odometry.x() != sc.odometry.x();
+    differs = differs || sa.odometry().x() != sc.odometry().x();
   }
   EXPECT_TRUE(differs) << "another seed should give other noise";
   EXPECT_EQ(a.stats().landmarks, b.stats().landmarks);
@@ -138,13 +138,13 @@ TEST(MillionWorld, ThreeStoriesFollowTheScheduleAndReturnToTheStart) {
   int next_id = 0;
   std::map<int, int> per_level;
   for (const MillionStep& s : steps) {
-    for (const MillionObservation& o : s.observations) {
-      ASSERT_LE(o.landmark, next_id);
-      if (o.landmark == next_id) {
+    for (const Observation& o : s.observations) {
+      ASSERT_LE(o.point, next_id);
+      if (o.point == next_id) {
         ++next_id;
-        ++per_level[world.LandmarkLevel(o.landmark)];
+        ++per_level[world.LandmarkLevel(o.point)];
       }
-      EXPECT_EQ(world.LandmarkLevel(o.landmark), s.level);
+      EXPECT_EQ(world.LandmarkLevel(o.point), s.level);
     }
   }
   EXPECT_EQ(next_id, st.landmarks);
@@ -169,8 +169,8 @@ TEST(MillionWorld, ObservationsAreExactlyTheLandmarksInViewBehindNoWall) {
     int checked = 0;
     while (world.Next(&s)) {
       std::set<std::pair<double, double>> observed;
-      for (const MillionObservation& obs : s.observations) {
-        const Vector2 l = world.TrueLandmark(obs.landmark);
+      for (const Observation& obs : s.observations) {
+        const Vector2 l = world.TrueLandmark(obs.point);
         const Vector2 rel = InverseTransformPoint(s.true_pose, l);
         EXPECT_LE(rel.norm(), o.sensor_range + 1e-12);
         EXPECT_LE(std::abs(std::atan2(rel.y(), rel.x())), half_fov + 1e-12);
@@ -216,15 +216,15 @@ TEST(MillionWorld, NoiseAtTheTruthHasTheChiSquareMeans) {
   double odometry = 0, observations = 0, rides = 0;
   while (world.Next(&s)) {
     if (s.pose > 0) {
-      const Vector3 e = PoseEdgeError(previous, s.true_pose, s.odometry);
-      const double c = e.dot(s.odometry_information * e);
+      const Vector3 e = PoseEdgeError(previous, s.true_pose, s.odometry());
+      const double c = e.dot(s.odometry_information() * e);
       (s.elevator ? chi2_rides : chi2_odometry) += c;
       ++(s.elevator ? rides : odometry);
       // The information is the exact inverse of a positive definite covariance.
-      EXPECT_EQ(s.odometry_information.llt().info(), Eigen::Success);
+      EXPECT_EQ(s.odometry_information().llt().info(), Eigen::Success);
     }
-    for (const MillionObservation& o : s.observations) {
-      const Vector2 e = ObservationError(s.true_pose, world.TrueLandmark(o.landmark), o.measurement);
+    for (const Observation& o : s.observations) {
+      const Vector2 e = ObservationError(s.true_pose, world.TrueLandmark(o.point), o.measurement);
       chi2_observations += e.dot(o.information * e);
       ++observations;
     }
@@ -246,9 +246,9 @@ TEST(MillionWorld, ElevatorRidesHaveTheFixedCovariance) {
     if (!s.elevator) continue;
     ++rides;
     const MillionOptions o;
-    EXPECT_NEAR(s.odometry_information(0, 0), 1 / (o.elevator_sigma_xy * o.elevator_sigma_xy), 1e-3);
-    EXPECT_NEAR(s.odometry_information(2, 2), 1 / (o.elevator_sigma_theta * o.elevator_sigma_theta), 1e-3);
-    EXPECT_LT(s.odometry.translation().norm(), 0.01);
+    EXPECT_NEAR(s.odometry_information()(0, 0), 1 / (o.elevator_sigma_xy * o.elevator_sigma_xy), 1e-3);
+    EXPECT_NEAR(s.odometry_information()(2, 2), 1 / (o.elevator_sigma_theta * o.elevator_sigma_theta), 1e-3);
+    EXPECT_LT(s.odometry().translation().norm(), 0.01);
   }
   EXPECT_EQ(rides, 4);
 }

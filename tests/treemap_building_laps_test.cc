@@ -3,7 +3,6 @@
 // first large loop closes (--loop-gap, FirstLoopClosure, LogGrowthJson).
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <cmath>
@@ -15,6 +14,8 @@
 #include <utility>
 #include <vector>
 
+#include "treemap_building.h"
+
 namespace loopbench {
 namespace {
 
@@ -22,21 +23,27 @@ std::string Temp(const std::string& name) {
   return ::testing::TempDir() + "/treemap_building_laps_test_" + name;
 }
 
-int RunExperiment(const std::string& arguments) {
-  const std::string command =
-      std::string(LOOPBENCH_TREEMAP_BUILDING) + " " + arguments + " >" + Temp("out") + " 2>" + Temp("err");
-  const int status = std::system(command.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+// The quick options of these tests: one variant, one run, none of the slow comparisons.
+treemap_building::Options Quick(const std::string& variant, const std::string& out) {
+  treemap_building::Options o;
+  o.variants = {variant};
+  o.repetitions = 0;
+  o.nonlinear_optimum = false;
+  o.fit_cost_model = false;
+  o.exact_relinearizations = 0;
+  o.out_dir = out;
+  return o;
 }
+
+bool Valid(const treemap_building::Options& o) { return o.IsValid(nullptr); }
 
 TEST(TreemapBuildingLaps, ReportsEachLapOfTheRepeatedTour) {
   const std::string out = Temp("two_laps");
   std::filesystem::remove_all(out);
-  ASSERT_EQ(RunExperiment(
-                "--laps 2 --variants sparsified --repetitions 0 --no-optimum --no-cost-fit --relinearize 0 "
-                "--out " +
-                out),
-            0);
+  treemap_building::Options o = Quick("sparsified", out);
+  o.laps = 2;
+  ASSERT_TRUE(Valid(o));
+  treemap_building::Run(o);
   std::ifstream in(out + "/sparsified.json");
   ASSERT_TRUE(in.good());
   const nlohmann::json r = nlohmann::json::parse(in);
@@ -61,11 +68,22 @@ TEST(TreemapBuildingLaps, ReportsEachLapOfTheRepeatedTour) {
 }
 
 TEST(TreemapBuildingLaps, RejectsBadLaps) {
-  EXPECT_EQ(RunExperiment("--laps 0"), 2);
-  EXPECT_EQ(RunExperiment("--laps 21"), 2);
-  EXPECT_EQ(RunExperiment("--laps 2 --in some.g2o"), 2);
-  EXPECT_EQ(RunExperiment("--loop-gap 0"), 2);
-  EXPECT_EQ(RunExperiment("--corridors-first --in some.g2o"), 2);
+  treemap_building::Options o;
+  ASSERT_TRUE(Valid(o));
+  o.laps = 0;
+  EXPECT_FALSE(Valid(o));
+  o.laps = 21;
+  EXPECT_FALSE(Valid(o));
+  o.laps = 2;
+  o.in = "some.g2o";
+  EXPECT_FALSE(Valid(o));
+  o = {};
+  o.loop_gap = 0;
+  EXPECT_FALSE(Valid(o));
+  o = {};
+  o.corridors_first = true;
+  o.in = "some.g2o";
+  EXPECT_FALSE(Valid(o));
 }
 
 // 30 poses along the x axis; landmark 100 is seen from pose 0 and again from pose 25, every other landmark
@@ -103,11 +121,11 @@ std::pair<double, double> Fit(const std::vector<double>& x, const std::vector<do
 
 TEST(TreemapBuildingCostGrowth, FitsTheStepsBeforeTheFirstLargeLoop) {
   const std::string world = LineWorld(), out = Temp("line");
-  const std::string common = "--in " + world +
-                             " --variants default --repetitions 0 --no-optimum --no-cost-fit " +
-                             "--relinearize 0 --out " + out + " --loop-gap ";
+  treemap_building::Options o = Quick("default", out);
+  o.in = world;
+  o.loop_gap = 24;
   std::filesystem::remove_all(out);
-  ASSERT_EQ(RunExperiment(common + "24"), 0);
+  treemap_building::Run(o);
   nlohmann::json r = nlohmann::json::parse(std::ifstream(out + "/default.json"));
   const nlohmann::json& before = r["worst_case_cost_growth"]["before_first_loop"];
   ASSERT_TRUE(before.is_object());
@@ -157,7 +175,8 @@ TEST(TreemapBuildingCostGrowth, FitsTheStepsBeforeTheFirstLargeLoop) {
     EXPECT_LE(bin["path_in_units_of_c_k_median"].get<double>(), bin["height_median"].get<double>() + 1);
   }
 
-  ASSERT_EQ(RunExperiment(common + "25"), 0);  // a gap of exactly 25 steps does not close a loop
+  o.loop_gap = 25;  // a gap of exactly 25 steps does not close a loop
+  treemap_building::Run(o);
   r = nlohmann::json::parse(std::ifstream(out + "/default.json"));
   EXPECT_TRUE(r["worst_case_cost_growth"]["before_first_loop"].is_null());
 }

@@ -74,7 +74,7 @@ TEST(LinearizeObservation, RowsAreTheWhitenedLinearModelOfTheG2oError) {
   EXPECT_TRUE((rows.a * x0 - rows.b).isApprox(U * error(x0), 1e-12));
 }
 
-// treemap.md §4: a landmark placed at its measurement has the measured relative position in its
+// docs/treemap.md §4: a landmark placed at its measurement has the measured relative position in its
 // Jacobian's theta column, d(R^T (l - t))/dtheta = (z_y, -z_x), and a zero error.
 TEST(LinearizeObservation, NewLandmarkUsesTheMeasuredRelativePosition) {
   const SE2 xi(3.0, 1.0, 0.6);
@@ -149,19 +149,7 @@ double MaxDifference(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
 
 // Feeds a problem to a driver directly (what SolveTreemap does), so that the test can look at the leaves.
 void Feed(const Problem2D& problem, Slam2DDriver* driver) {
-  for (size_t i = 0; i < problem.poses.size(); ++i) {
-    Slam2DStep step;
-    step.pose = static_cast<int>(i);
-    step.first_pose = problem.poses[i].estimate;
-    for (const PoseEdge& e : problem.edges) {
-      if (std::max(e.from, e.to) == step.pose)
-        step.links.push_back({e.from, e.to, e.measurement, e.information});
-    }
-    for (const Observation& o : problem.observations) {
-      if (o.pose == step.pose) step.observations.push_back({o.point, o.measurement, o.information});
-    }
-    driver->Step(step);
-  }
+  for (const Step& step : RobotSteps(problem)) driver->Step(step);
 }
 
 TEST(Slam2DDriver, EqualsTheDenseAndCeresSolvesOfItsOwnLeaves) {
@@ -259,7 +247,7 @@ TEST(Slam2DDriver, SelectiveEstimateEqualsTheFullOneForTheChosenVariables) {
   Slam2DDriver driver;
   std::vector<int> level(p.points.size(), -1);  // a landmark's level: that of the step first seeing it
   for (size_t i = 0; i < p.poses.size(); ++i) {
-    Slam2DStep step;
+    Step step;
     step.pose = static_cast<int>(i);
     step.level = static_cast<int>(i / 50) % 2;
     step.first_pose = p.poses[i].estimate;
@@ -269,7 +257,7 @@ TEST(Slam2DDriver, SelectiveEstimateEqualsTheFullOneForTheChosenVariables) {
     }
     for (const Observation& o : p.observations) {
       if (o.pose != step.pose) continue;
-      step.observations.push_back({o.point, o.measurement, o.information});
+      step.observations.push_back(o);
       if (level[o.point] < 0) level[o.point] = step.level;
     }
     const Slam2DStepRecord& record = driver.Step(step);
@@ -301,14 +289,14 @@ TEST(Slam2DDriver, SelectiveEstimateEqualsTheFullOneForTheChosenVariables) {
 }
 
 // A straight corridor, 1 m per step, two landmarks seen from every pose but pose 3, which sees only one: the
-// rule of treemap.md §1.10.
+// rule of docs/treemap.md §1.10.
 void DriveCorridor(Slam2DDriver* driver) {
   for (int i = 0; i < 12; ++i) {
-    Slam2DStep step;
+    Step step;
     step.pose = i;
     if (i > 0) step.links.push_back({i - 1, i, SE2(1.0, 0.0, 0.0), 100.0 * Matrix3::Identity()});
-    step.observations.push_back({0, Vector2(20.0 - i, 1.0), 50.0 * Matrix2::Identity()});
-    if (i != 3) step.observations.push_back({1, Vector2(20.0 - i, -1.0), 50.0 * Matrix2::Identity()});
+    step.observations.push_back({i, 0, Vector2(20.0 - i, 1.0), 50.0 * Matrix2::Identity()});
+    if (i != 3) step.observations.push_back({i, 1, Vector2(20.0 - i, -1.0), 50.0 * Matrix2::Identity()});
     driver->Step(step);
   }
 }
@@ -366,7 +354,7 @@ TEST(RobotSteps, PutsEachEdgeInItsNewerPosesStepAndEachObservationInItsPoses) {
   b.AddObservation(1, 7, Vector2(0, 1), Matrix2::Identity(), 8);
   b.AddObservation(0, 7, Vector2(1, 1), Matrix2::Identity(), 9);
   const Problem2D problem = std::move(b).Build();
-  const std::vector<Slam2DStep> steps = RobotSteps(problem);
+  const std::vector<Step> steps = RobotSteps(problem);
   ASSERT_EQ(steps.size(), 3u);
   const int index[3] = {1, 2, 0};  // problem index of ids 0, 1, 2
   for (int k = 0; k < 3; ++k) EXPECT_EQ(steps[k].pose, index[k]);
@@ -401,15 +389,15 @@ TEST(SolveTreemap, RejectsPosesNotLinkedToAnEarlierOne) {
 
 TEST(Slam2DDriver, RejectsBadSteps) {
   Slam2DDriver driver;
-  Slam2DStep first;
+  Step first;
   first.pose = 0;
   driver.Step(first);
-  Slam2DStep orphan;
+  Step orphan;
   orphan.pose = 1;
   EXPECT_THROW(driver.Step(orphan), std::invalid_argument);  // no link
   orphan.links.push_back({5, 1, SE2(), Matrix3::Identity()});
   EXPECT_THROW(driver.Step(orphan), std::invalid_argument);  // unknown pose
-  Slam2DStep again = first;
+  Step again = first;
   again.links.push_back({0, 0, SE2(), Matrix3::Identity()});
   EXPECT_THROW(driver.Step(again), std::invalid_argument);  // not new
 }

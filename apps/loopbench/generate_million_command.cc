@@ -112,29 +112,29 @@ int RunGenerateMillion(const GenerateMillionCommandOptions& o) {
       if (step.pose == 0) {
         dead_reckoning = step.true_pose;
       } else {
-        dead_reckoning = dead_reckoning * step.odometry;
-        const Vector3 e = PoseEdgeError(previous_truth, step.true_pose, step.odometry);
-        chi2_truth += e.dot(step.odometry_information * e);
+        dead_reckoning = dead_reckoning * step.odometry();
+        const Vector3 e = PoseEdgeError(previous_truth, step.true_pose, step.odometry());
+        chi2_truth += e.dot(step.odometry_information() * e);
       }
       out.Pose(step.pose, dead_reckoning);
       truth.Pose(step.pose, step.true_pose);
       if (step.pose > 0) {
-        out.Edge(step.pose - 1, step.pose, step.odometry, step.odometry_information);
-        truth.Edge(step.pose - 1, step.pose, step.odometry, step.odometry_information);
+        out.Edge(step.pose - 1, step.pose, step.odometry(), step.odometry_information());
+        truth.Edge(step.pose - 1, step.pose, step.odometry(), step.odometry_information());
       }
-      for (const MillionObservation& obs : step.observations) {
-        const std::int64_t id = first_point + obs.landmark;
-        if (obs.landmark == static_cast<int>(first_estimate.size())) {
+      for (const Observation& obs : step.observations) {
+        const std::int64_t id = first_point + obs.point;
+        if (obs.point == static_cast<int>(first_estimate.size())) {
           first_estimate.push_back(TransformPoint(dead_reckoning, obs.measurement));
           out.Point(id, first_estimate.back());
-          truth.Point(id, world.TrueLandmark(obs.landmark));
+          truth.Point(id, world.TrueLandmark(obs.point));
         }
         out.Observation(step.pose, id, obs.measurement, obs.information);
         truth.Observation(step.pose, id, obs.measurement, obs.information);
         const Vector2 et =
-            ObservationError(step.true_pose, world.TrueLandmark(obs.landmark), obs.measurement);
+            ObservationError(step.true_pose, world.TrueLandmark(obs.point), obs.measurement);
         chi2_truth += et.dot(obs.information * et);
-        const Vector2 ed = ObservationError(dead_reckoning, first_estimate[obs.landmark], obs.measurement);
+        const Vector2 ed = ObservationError(dead_reckoning, first_estimate[obs.point], obs.measurement);
         chi2_dead_reckoning += ed.dot(obs.information * ed);
       }
       previous_truth = step.true_pose;

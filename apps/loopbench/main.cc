@@ -1,9 +1,11 @@
 // loopbench: the command-line front end. All CLI11 parsing lives here; the commands are in *_command.cc.
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <iostream>
 
 #include "commands.h"
+#include "loopbench/engine/registry.h"
 #include "loopbench/model/input_error.h"
 
 namespace {
@@ -12,6 +14,30 @@ std::string JoinArgs(int argc, char** argv) {
   std::string line;
   for (int i = 0; i < argc; ++i) line.append(i ? " " : "").append(argv[i]);
   return line;
+}
+
+// Every engine-specific option given must be one the engine reads (engine/registry.h); Ceres' own options
+// also apply to --polish. Returns 0 or the exit code of a usage error.
+int CheckSolveOptions(const CLI::App& solve_cmd, const loopbench::cli::SolveCommandOptions& solve) {
+  for (const char* option : {"--every", "--truth", "--plan"}) {
+    if (solve_cmd.count(option) > 0 && solve.frames.empty()) {
+      std::cerr << "loopbench: usage error: " << option << " needs --frames\n";
+      return 2;
+    }
+  }
+  const loopbench::EngineInfo& engine = *loopbench::FindEngine(solve.engine);
+  for (const loopbench::EngineInfo& e : loopbench::Engines()) {
+    for (const std::string& option : e.options) {
+      if (solve_cmd.count(option) == 0) continue;
+      const auto& own = engine.options;
+      const bool polish = solve.polish && (option == "--max-iterations" || option == "--threads");
+      if (polish || std::find(own.begin(), own.end(), option) != own.end()) continue;
+      std::cerr << "loopbench: usage error: " << option << " does not apply to --engine " << solve.engine
+                << (option == "--max-iterations" ? " without --polish" : "") << "\n";
+      return 2;
+    }
+  }
+  return 0;
 }
 
 }  // namespace
@@ -28,8 +54,14 @@ int main(int argc, char** argv) {
   SolveCommandOptions solve;
   solve.command_line = command_line;
   CLI::App* solve_cmd = app.add_subcommand("solve", "Optimise a 2-D pose graph or landmark problem");
-  solve_cmd->add_option("--engine", solve.engine, "Optimiser: ceres, sgd, gauss-seidel, mlr, treemap")
-      ->check(CLI::IsMember({"ceres", "sgd", "gauss-seidel", "mlr", "treemap"}))
+  std::vector<std::string> engine_names;
+  std::string engine_help = "Optimiser:";
+  for (const loopbench::EngineInfo& e : loopbench::Engines()) {
+    engine_names.push_back(e.name);
+    engine_help += "\n  " + e.name + ": " + e.description;
+  }
+  solve_cmd->add_option("--engine", solve.engine, engine_help)
+      ->check(CLI::IsMember(engine_names))
       ->capture_default_str();
   solve_cmd
       ->add_option("--init", solve.init,
@@ -191,37 +223,9 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 2;
   }
 
-  // Options that the chosen engine would silently ignore are usage errors.
+  // Options that the chosen engine would silently ignore are usage errors (the registry declares them).
   if (solve_cmd->parsed()) {
-    const bool ceres = solve.engine == "ceres", sgd = solve.engine == "sgd";
-    const bool treemap = solve.engine == "treemap";
-    auto applies = [&](const std::string& option) {
-      if (option == "--window" || option == "--sparsify" || option == "--relinearize" ||
-          option == "--marginalize-poses")
-        return treemap;
-      if (option == "--init") return !treemap;  // treemap linearises incrementally from the first pose
-      if (option == "--truth" || option == "--plan") return treemap;  // only the growing map draws them
-      if (treemap) return option == "--trace" || option == "--frames" || option == "--every";
-      if (option == "--order" || option == "--seed") return sgd;
-      if (option == "--max-iterations" || option == "--threads") return ceres || solve.polish;  // Ceres' own
-      return !ceres;  // the iterative engines' options
-    };
-    for (const char* option : {"--every", "--truth", "--plan"}) {
-      if (solve_cmd->count(option) > 0 && solve.frames.empty()) {
-        std::cerr << "loopbench: usage error: " << option << " needs --frames\n";
-        return 2;
-      }
-    }
-    for (const char* option :
-         {"--iterations", "--seconds", "--trace", "--polish", "--relative-decrease", "--order", "--seed",
-          "--max-iterations", "--threads", "--frames", "--every", "--init", "--window", "--sparsify",
-          "--relinearize", "--marginalize-poses", "--truth", "--plan"}) {
-      if (solve_cmd->count(option) > 0 && !applies(option)) {
-        std::cerr << "loopbench: usage error: " << option << " does not apply to --engine " << solve.engine
-                  << (std::string(option) == "--max-iterations" ? " without --polish" : "") << "\n";
-        return 2;
-      }
-    }
+    if (const int code = CheckSolveOptions(*solve_cmd, solve); code != 0) return code;
   }
 
   try {

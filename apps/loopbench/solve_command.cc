@@ -1,4 +1,5 @@
-// loopbench solve: optimise a graph with an engine and write the report JSON (same keys for every engine).
+// loopbench solve: optimise a graph with an engine of the registry (engine/registry.h) and write the report
+// JSON (the same keys for every engine).
 
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -6,18 +7,12 @@
 
 #include "commands.h"
 #include "common.h"
-#include "loopbench/ceres/ground_truth.h"
+#include "loopbench/engine/registry.h"
 #include "loopbench/experiments/map_snapshot.h"
 #include "loopbench/io/g2o.h"
-#include "loopbench/model/chi2.h"
 #include "loopbench/plots/floor_plan.h"
 #include "loopbench/plots/frames.h"
-#include "loopbench/relax/gauss_seidel.h"
-#include "loopbench/relax/mlr.h"
 #include "loopbench/report/provenance.h"
-#include "loopbench/sgd/lumped.h"
-#include "loopbench/sgd/olson.h"
-#include "loopbench/treemap/solve.h"
 
 namespace loopbench::cli {
 namespace {
@@ -39,70 +34,44 @@ GroundTruthOptions CeresOptions(const SolveCommandOptions& o, const std::string&
   return options;
 }
 
-IterativeSummary RunEngine(const SolveCommandOptions& o, const StoppingRule& stopping, Problem2D* problem,
-                           nlohmann::json* options_json);
-
-// Runs the iterative engine named in `o` on the problem's current estimate (with --frames, drawing it).
-IterativeSummary RunIterative(const SolveCommandOptions& o, Problem2D* problem,
-                              nlohmann::json* options_json) {
+// The registry's options from the command line (only the chosen engine's part is read).
+EngineOptions MakeEngineOptions(const SolveCommandOptions& o) {
+  EngineOptions options;
+  options.ceres = CeresOptions(o, o.engine == "ceres" ? o.init : "file");
   StoppingRule stopping;
   stopping.max_iterations = o.iterations;
   stopping.max_seconds = o.seconds;
   stopping.relative_decrease = o.relative_decrease;
   if (std::string why; !stopping.IsValid(&why)) throw UsageError(why);
-  if (o.frames.empty()) return RunEngine(o, stopping, problem, options_json);
+  options.SetStopping(stopping);
+  options.sgd.order = o.order == "shuffled" ? SgdOptions::Order::kShuffled : SgdOptions::Order::kFile;
+  options.sgd.seed = o.seed;
+  TreemapSolveOptions& t = options.treemap;
+  t.driver.window = o.window;
+  t.driver.sparsify = o.sparsify;
+  t.final_relinearizations = o.relinearize;
+  // Every pose keeps a live estimate unless asked: --out then writes the optimum of the final
+  // linearisation and final_chi2 means what it says.
+  t.marginalize = o.marginalize_poses ? TreemapSolveOptions::Marginalize::kAuto
+                                      : TreemapSolveOptions::Marginalize::kNo;
+  if (std::string why; !t.IsValid(&why)) throw UsageError(why);
+  return options;
+}
+
+FrameOptions MakeFrameOptions(const SolveCommandOptions& o) {
   FrameOptions frame_options;
   frame_options.dir = o.frames;
   frame_options.every = o.every;
   frame_options.text = ProvenanceText(CollectProvenance({o.in, std::nullopt, o.command_line}));
   frame_options.text["engine"] = o.engine;
   if (std::string why; !frame_options.IsValid(&why)) throw UsageError(why);
-  FrameWriter frames(frame_options, FrameBounds(*problem));  // the start's bounds: the frames do not jump
-  stopping.observer = [&](const TracePoint& t) { frames.Observe(*problem, t); };
-  IterativeSummary summary = RunEngine(o, stopping, problem, options_json);
-  frames.Finish(*problem, summary.trace.back());
-  (*options_json)["frames"] = {{"dir", o.frames}, {"every", o.every}, {"written", frames.frames()}};
-  Progress("loopbench solve: wrote " + std::to_string(frames.frames()) + " frames into " + o.frames);
-  return summary;
-}
-
-IterativeSummary RunEngine(const SolveCommandOptions& o, const StoppingRule& stopping, Problem2D* problem,
-                           nlohmann::json* options_json) {
-  if (o.engine == "sgd") {
-    if (problem->GaugePoses().size() > 1 || !problem->fixed_points.empty()) {
-      throw UsageError("engine 'sgd' needs a gauge of one pose; " + o.in + " fixes several vertices");
-    }
-    SgdOptions options;
-    options.stopping = stopping;
-    options.order = o.order == "shuffled" ? SgdOptions::Order::kShuffled : SgdOptions::Order::kFile;
-    options.seed = o.seed;
-    *options_json = {{"stopping", ToJson(stopping)}, {"order", o.order}, {"seed", o.seed}};
-    return SolveSgd(options, problem);
-  }
-  if (o.engine == "gauss-seidel") {
-    GaussSeidelOptions options;
-    options.stopping = stopping;
-    *options_json = {{"stopping", ToJson(stopping)}};
-    return SolveGaussSeidel(options, problem);
-  }
-  MlrOptions options;
-  options.stopping = stopping;
-  *options_json = {{"stopping", ToJson(stopping)},
-                   {"pre_smoothing_sweeps", options.pre_smoothing_sweeps},
-                   {"post_smoothing_sweeps", options.post_smoothing_sweeps},
-                   {"coarsest_size", options.coarsest_size}};
-  return SolveMlr(options, problem);
+  return frame_options;
 }
 
 // With --frames: a writer of the growing map, hooked into the driver's steps (outside their timing).
 std::unique_ptr<TreemapFrameWriter> TreemapFrames(const SolveCommandOptions& o, const Problem2D& problem,
                                                   TreemapSolveOptions* options) {
-  FrameOptions frame_options;
-  frame_options.dir = o.frames;
-  frame_options.every = o.every;
-  frame_options.text = ProvenanceText(CollectProvenance({o.in, std::nullopt, o.command_line}));
-  frame_options.text["engine"] = o.engine;
-  if (std::string why; !frame_options.IsValid(&why)) throw UsageError(why);
+  FrameOptions frame_options = MakeFrameOptions(o);
   Problem2D truth;
   if (!o.frames_truth.empty()) {
     truth = ReadInput(o.frames_truth, o.format, o.strict, nullptr);
@@ -122,55 +91,50 @@ std::unique_ptr<TreemapFrameWriter> TreemapFrames(const SolveCommandOptions& o, 
   return frames;
 }
 
-// Treemap (treemap/solve.h): the problem fed step by step in pose id order, each new pose linearised from an
-// earlier one, so --init does not apply; "iterations" are the steps.
-void RunTreemap(const SolveCommandOptions& o, Problem2D* problem, nlohmann::json* report) {
-  if (problem->GaugePoses().size() != 1 || !problem->fixed_points.empty()) {
-    throw UsageError("engine 'treemap' needs a gauge of one pose; " + o.in + " fixes several vertices");
+// Runs the engine; with --frames, draws the map as it goes (outside the engine's timing).
+EngineSummary RunWithFrames(const SolveCommandOptions& o, const EngineOptions& base, Problem2D* problem,
+                            nlohmann::json* frames_json) {
+  if (o.frames.empty()) return RunEngine(o.engine, base, problem);
+  EngineOptions options = base;
+  if (o.engine == "treemap") {
+    std::unique_ptr<TreemapFrameWriter> frames = TreemapFrames(o, *problem, &options.treemap);
+    EngineSummary summary = RunEngine(o.engine, options, problem);
+    *frames_json = {{"dir", o.frames}, {"every", o.every},       {"written", frames->frames()},
+                    {"truth", o.frames_truth}, {"plan", o.frames_plan}};
+    return summary;
   }
-  TreemapSolveOptions options;
-  options.driver.window = o.window;
-  options.driver.sparsify = o.sparsify;
-  options.final_relinearizations = o.relinearize;
-  // Every pose keeps a live estimate unless asked: --out then writes the optimum of the final
-  // linearisation and final_chi2 means what it says.
-  options.marginalize = o.marginalize_poses ? TreemapSolveOptions::Marginalize::kAuto
-                                            : TreemapSolveOptions::Marginalize::kNo;
-  if (std::string why; !options.IsValid(&why)) throw UsageError(why);
-  std::unique_ptr<TreemapFrameWriter> frames;
-  if (!o.frames.empty()) frames = TreemapFrames(o, *problem, &options);
-  const TreemapSummary summary = SolveTreemap(options, problem);
-  Progress(summary.BriefReport());
-  nlohmann::json& r = *report;
-  r["init"] = "incremental";
-  r["best_init"] = nullptr;
-  r["initial_chi2"] = summary.initial_chi2;
-  r["final_chi2"] = summary.final_chi2;
-  r["iterations"] = summary.steps;
-  r["seconds"] = summary.seconds;
-  r["converged"] = summary.converged;
-  r["stop_reason"] = nullptr;
-  r["options"] = ToJson(options);
-  if (frames) {
-    r["options"]["frames"] = {{"dir", o.frames},
-                              {"every", o.every},
-                              {"written", frames->frames()},
-                              {"truth", o.frames_truth},
-                              {"plan", o.frames_plan}};
-    Progress("loopbench solve: wrote " + std::to_string(frames->frames()) + " frames into " + o.frames);
-  }
-  nlohmann::json summary_json = ToJson(summary);
-  if (!o.trace.empty()) WriteText(o.trace, summary_json["trace"].dump(1) + "\n");
-  summary_json.erase("trace");
-  r["summary"] = summary_json;
+  if (!problem->points.empty()) throw UsageError("--frames draws pose graphs only; " + o.in + " has landmarks");
+  FrameWriter frames(MakeFrameOptions(o), FrameBounds(*problem));  // the start's bounds: no jumps
+  StoppingRule stopping = options.sgd.stopping;
+  stopping.observer = [&](const TracePoint& t) { frames.Observe(*problem, t); };
+  options.SetStopping(stopping);
+  EngineSummary summary = RunEngine(o.engine, options, problem);
+  frames.Finish(*problem, summary.trace.back());
+  *frames_json = {{"dir", o.frames}, {"every", o.every}, {"written", frames.frames()}};
+  return summary;
+}
+
+// The problem as the engine may take it: usage errors for what it does not solve, and the start of --init.
+void Prepare(const SolveCommandOptions& o, const EngineInfo& info, Problem2D* problem) {
+  if (!info.landmarks && !problem->points.empty())
+    throw UsageError("engine '" + o.engine + "' solves pose graphs only; " + o.in + " has landmarks");
+  if (!info.pose_graphs && problem->points.empty())
+    throw UsageError("engine '" + o.engine + "' solves landmark problems only; " + o.in + " has none");
+  if (info.single_pose_gauge && (problem->GaugePoses().size() != 1 || !problem->fixed_points.empty()))
+    throw UsageError("engine '" + o.engine + "' needs a gauge of one pose; " + o.in + " fixes several vertices");
+  if (o.engine == "ceres" || info.incremental) return;  // Ceres starts itself; incremental engines step
+  Initialisation init;
+  ParseInitialisation(o.init, &init);
+  Initialise(init, problem);
 }
 
 }  // namespace
 
 int RunSolve(const SolveCommandOptions& o) {
-  const bool ceres = o.engine == "ceres";
-  if (!ceres && o.init == "best") throw UsageError("--init best is for --engine ceres");
-  const GroundTruthOptions ceres_options = CeresOptions(o, ceres ? o.init : "file");
+  const EngineInfo* info = FindEngine(o.engine);
+  if (!info) throw UsageError("unknown engine '" + o.engine + "' (" + EngineNames() + ")");
+  if (o.engine != "ceres" && o.init == "best") throw UsageError("--init best is for --engine ceres");
+  const EngineOptions options = MakeEngineOptions(o);
 
   ReadSummary read;
   FileFormat format;
@@ -181,78 +145,27 @@ int RunSolve(const SolveCommandOptions& o) {
   }
   Progress("loopbench solve: " + o.in + ": " + std::to_string(problem.num_vertices()) + " vertices, " +
            std::to_string(problem.num_edges()) + " edges; " + o.engine + " from " + o.init);
+  Prepare(o, *info, &problem);
 
-  nlohmann::json report;
-  report["engine"] = o.engine;
-  report["init"] = o.init;
-  if (ceres) {
-    const GroundTruthSummary summary = SolveGroundTruth(ceres_options, &problem);
-    Progress(summary.BriefReport());
-    const GroundTruthRun& best = summary.best();
-    report["best_init"] = std::string(ToString(best.initialisation));
-    report["initial_chi2"] = best.initial_chi2;
-    report["final_chi2"] = best.final_chi2;
-    report["iterations"] = best.iterations;
-    report["seconds"] = summary.seconds;
-    report["converged"] = best.converged;
-    report["stop_reason"] = nullptr;
-    report["summary"] = ToJson(summary);
-    report["options"] = ToJson(ceres_options);
-  } else if (o.engine == "treemap") {
-    RunTreemap(o, &problem, &report);
-  } else {
-    Initialisation init;
-    ParseInitialisation(o.init, &init);
-    Initialise(init, &problem);
-    nlohmann::json options_json;
-    IterativeSummary summary;
-    if (problem.points.empty()) {
-      summary = RunIterative(o, &problem, &options_json);
-    } else {
-      // Landmarks: lump them into pose-pose constraints, optimise the poses, recompute the points, and report
-      // the chi2 of the original landmark problem (the engine's own trace is of the lumped graph).
-      if (o.engine != "sgd") {
-        throw UsageError("engine '" + o.engine + "' solves pose graphs only; " + o.in + " has landmarks");
-      }
-      const double initial_chi2 = Chi2(problem);
-      LumpedGraph lumped = LumpLandmarks(problem);
-      summary = RunIterative(o, &lumped.pose_graph, &options_json);
-      for (size_t i = 0; i < problem.poses.size(); ++i)
-        problem.poses[i].estimate = lumped.pose_graph.poses[i].estimate;
-      RecomputePoints(&problem);
-      report["lumped"] = {
-          {"lumped_edges", lumped.lumped_edges},
-          {"skipped_pairs", lumped.skipped_pairs},
-          {"initial_chi2", summary.initial_chi2},
-          {"final_chi2", summary.final_chi2},
-          {"rule",
-           "each observer linked to the previous observer of the landmark; pairs sharing >= 2 landmarks"}};
-      summary.initial_chi2 = initial_chi2;
-      summary.final_chi2 = Chi2(problem);
-    }
-    Progress(summary.BriefReport());
-    report["best_init"] = nullptr;
-    report["initial_chi2"] = summary.initial_chi2;
-    report["final_chi2"] = summary.final_chi2;
-    report["iterations"] = summary.iterations;
-    report["seconds"] = summary.seconds;
-    report["converged"] = summary.converged;
-    report["stop_reason"] = summary.stop_reason;
-    report["options"] = options_json;
-    nlohmann::json summary_json = ToJson(summary);
-    if (!o.trace.empty()) WriteText(o.trace, summary_json["trace"].dump(1) + "\n");
-    summary_json.erase("trace");
-    report["summary"] = summary_json;
-    report["trace_chi2_of"] = problem.points.empty() ? "the problem" : "the lumped pose graph";
-    if (o.polish) {
-      const GroundTruthSummary polish = SolveGroundTruth(ceres_options, &problem);
-      Progress("polish: " + polish.BriefReport());
-      report["polish"] = ToJson(polish);
-      report["final_chi2"] = polish.best().final_chi2;
-      report["seconds"] = summary.seconds + polish.seconds;
-      report["converged"] = polish.best().converged;
-      report["engine_final_chi2"] = summary.final_chi2;
-    }
+  nlohmann::json frames;
+  const EngineSummary summary = RunWithFrames(o, options, &problem, &frames);
+  Progress(summary.BriefReport());
+  nlohmann::json report = ToJson(summary, !o.trace.empty());
+  if (!o.trace.empty()) {
+    WriteText(o.trace, report["trace"].dump(1) + "\n");
+    report.erase("trace");
+  }
+  report["init"] = info->incremental ? "incremental" : o.init;
+  report["best_init"] = o.engine == "ceres" ? summary.details["best_init"] : nlohmann::json(nullptr);
+  if (!frames.is_null()) report["options"]["frames"] = frames;
+  if (o.polish) {
+    const EngineSummary polish = RunEngine("ceres", options, &problem);
+    Progress("polish: " + polish.BriefReport());
+    report["polish"] = ToJson(polish);
+    report["final_chi2"] = polish.final_chi2;
+    report["seconds"] = summary.seconds + polish.seconds;
+    report["converged"] = polish.converged;
+    report["engine_final_chi2"] = summary.final_chi2;
   }
   report["vertices"] = problem.num_vertices();
   report["edges"] = problem.num_edges();

@@ -2,6 +2,7 @@
 # engines (plots/ must not): e.g. treemap's growing map as a plots MapSnapshot.
 add_library(loopbench_experiments_common STATIC
   src/map_snapshot.cc
+  src/run_support.cc
 )
 add_library(loopbench::experiments_common ALIAS loopbench_experiments_common)
 target_include_directories(loopbench_experiments_common

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "loopbench/experiments/run_support.h"
 #include "loopbench/report/provenance.h"
 #include "summary.h"
 #include "worlds.h"
@@ -19,8 +20,8 @@ using nlohmann::json;
 // One pass over the world: its size, and how long generating it takes (not charged to any engine).
 json CountWorld(const WorldSpec& spec) {
   const auto t0 = std::chrono::steady_clock::now();
-  std::unique_ptr<StepStream> stream = OpenWorld(spec);
-  WorldStep w;
+  std::unique_ptr<StepSource> stream = OpenWorld(spec);
+  Step w;
   int n = 0, steps = 0, first_level = 0, last_level = 0, level_changes = 0;
   std::int64_t observations = 0;
   while (stream->Next(&w)) {
@@ -28,7 +29,7 @@ json CountWorld(const WorldSpec& spec) {
     if (w.level != last_level) ++level_changes, last_level = w.level;
     ++steps;
     observations += static_cast<std::int64_t>(w.observations.size());
-    for (const EkfObservation& o : w.observations) n = std::max(n, o.landmark + 1);
+    n = LandmarksAfter(w, n);
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return {{"n_landmarks", n},
@@ -151,11 +152,11 @@ std::string Run(const Options& o) {
     WorldSpec spec = ParseWorldSpec(text, o.seed);
     if (spec.kind == "million") spec.seed = o.million_seed;
     json w = {{"world", spec.Id()}, {"kind", spec.kind}, {"seed", spec.seed}};
-    Progress(spec.Id() + ": counting");
+    experiments::Progress("complexity", spec.Id() + ": counting");
     w["counts"] = CountWorld(spec);
     const int n = w["counts"]["n_landmarks"];
     w["n"] = n;
-    Progress(spec.Id() + ": treemap (n = " + std::to_string(n) + ")");
+    experiments::Progress("complexity", spec.Id() + ": treemap (n = " + std::to_string(n) + ")");
     const EngineResult treemap = RunTreemap(spec, o.treemap);
     w["treemap"] = treemap.json;
 
@@ -168,7 +169,7 @@ std::string Run(const Options& o) {
       ekf_skip = "n > max_landmarks = " + std::to_string(o.ekf.max_landmarks);
       w["ekf"] = {{"skipped", ekf_skip}};
     } else {
-      Progress(spec.Id() + ": ekf");
+      experiments::Progress("complexity", spec.Id() + ": ekf");
       ekf = RunEkf(spec, o.ekf);
       w["ekf"] = ekf.json;
       if (!ekf.complete) ekf_skip = "the EKF hit its budget on " + spec.Id();
@@ -185,7 +186,7 @@ std::string Run(const Options& o) {
            "predicted above ceres_max_seconds (from the last solved world, n^1.5) since " + ceres_skip_world},
           {"predicted_seconds", predicted}};
     } else {
-      Progress(spec.Id() + ": ceres");
+      experiments::Progress("complexity", spec.Id() + ": ceres");
       ceres = RunCeres(spec, o.ceres_max_iterations);
       w["ceres"] = ceres.json;
       ceres_prev_seconds = ceres.json["cpu_seconds"];

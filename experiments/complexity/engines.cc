@@ -9,6 +9,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "loopbench/experiments/run_support.h"
 #include "loopbench/ceres/ground_truth.h"
 #include "loopbench/ekf/ekf_slam2d.h"
 #include "loopbench/treemap/slam2d_driver.h"
@@ -36,26 +37,7 @@ json StepTimes(std::vector<double> seconds) {
           {"steps_seconds", sum},     {"steps", seconds.size()}};
 }
 
-// Landmark count as the stream reveals ids (dense, in order of first sighting).
-struct LandmarkCounter {
-  int Add(const std::vector<EkfObservation>& observations) {
-    for (const EkfObservation& o : observations) count = std::max(count, o.landmark + 1);
-    return count;
-  }
-  int count = 0;
-};
-
 }  // namespace
-
-double ThreadCpuSeconds() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
-
-void Progress(const std::string& line) {
-  if (isatty(STDERR_FILENO) && std::getenv("CI") == nullptr) std::cerr << "complexity: " << line << "\n";
-}
 
 void StepProfile::Add(int landmarks, double seconds) {
   // Bin b holds n in [10^(b/8), 10^((b+1)/8)).
@@ -93,10 +75,9 @@ EngineResult RunTreemap(const WorldSpec& world, const TreemapRunOptions& o) {
   d.record_tree_stats = false;
   d.keep_trace = false;  // the step times are taken here; a trace row per step would grow with p
   Slam2DDriver driver(d);
-  std::unique_ptr<StepStream> stream = OpenWorld(world);
-  WorldStep w;
-  Slam2DStep s;
-  LandmarkCounter n;
+  std::unique_ptr<StepSource> stream = OpenWorld(world);
+  Step w;
+  int n = 0;  // landmarks so far
   StepProfile profile;
   std::vector<double> cpu;
   json memory = {{"n", json::array()}, {"bytes", json::array()}};
@@ -104,45 +85,37 @@ EngineResult RunTreemap(const WorldSpec& world, const TreemapRunOptions& o) {
   int largest_passed = 0;
   auto sample_tree = [&] {
     const TreemapStats t = driver.treemap().stats();
-    memory["n"].push_back(n.count);
+    memory["n"].push_back(n);
     memory["bytes"].push_back(t.memory_bytes);
     peak_memory = std::max(peak_memory, t.memory_bytes);
     largest_passed = std::max(largest_passed, t.largest_passed);
   };
   while (stream->Next(&w)) {
-    s.pose = w.pose;
-    s.level = w.level;
-    s.first_pose = w.first_pose;
-    s.links.clear();
-    if (w.pose > 0) s.links.push_back({w.pose - 1, w.pose, w.odometry, w.odometry_information});
-    s.observations.clear();
-    for (const EkfObservation& ob : w.observations)
-      s.observations.push_back({ob.landmark, ob.measurement, ob.information});
-    n.Add(w.observations);
-    const double c0 = ThreadCpuSeconds();
-    driver.Step(s);
-    const double dt = ThreadCpuSeconds() - c0;
+    n = LandmarksAfter(w, n);
+    const double c0 = experiments::ThreadCpuSeconds();
+    driver.Step(w);
+    const double dt = experiments::ThreadCpuSeconds() - c0;
     cpu.push_back(dt);
-    profile.Add(n.count, dt);
+    profile.Add(n, dt);
     if (o.memory_every > 0 && w.pose % o.memory_every == 0) sample_tree();
-    if (w.pose % 20000 == 0 && w.pose > 0) Progress(world.Id() + " treemap: step " + std::to_string(w.pose));
+    if (w.pose % 20000 == 0 && w.pose > 0) experiments::Progress("complexity", world.Id() + " treemap: step " + std::to_string(w.pose));
   }
   sample_tree();
   // Full estimate (every landmark, the tree up to date): median of 3.
   std::vector<double> full;
   int estimated = 0;
   for (int r = 0; r < 3; ++r) {
-    const double c0 = ThreadCpuSeconds();
+    const double c0 = experiments::ThreadCpuSeconds();
     estimated = driver.EstimateAll();
-    full.push_back(ThreadCpuSeconds() - c0);
+    full.push_back(experiments::ThreadCpuSeconds() - c0);
   }
   std::sort(full.begin(), full.end());
   const Slam2DStats stats = driver.stats();
   EngineResult r;
   r.complete = true;
   for (double t : cpu) r.seconds += t;
-  r.landmarks.resize(static_cast<size_t>(n.count), Vector2(NAN, NAN));
-  for (int j = 0; j < n.count; ++j)
+  r.landmarks.resize(static_cast<size_t>(n), Vector2(NAN, NAN));
+  for (int j = 0; j < n; ++j)
     if (driver.HasLandmark(j)) r.landmarks[static_cast<size_t>(j)] = driver.LandmarkEstimate(j);
   r.json = StepTimes(cpu);
   r.json["full_estimate_ms"] = 1e3 * full[1];
@@ -150,7 +123,7 @@ EngineResult RunTreemap(const WorldSpec& world, const TreemapRunOptions& o) {
   r.json["memory_bytes"] = stats.backend.memory_bytes;
   r.json["peak_memory_bytes_sampled"] = peak_memory;
   r.json["memory_bytes_per_landmark"] =
-      n.count ? static_cast<double>(stats.backend.memory_bytes) / n.count : 0.0;
+      n ? static_cast<double>(stats.backend.memory_bytes) / n : 0.0;
   r.json["k_largest_passed_at_end"] = stats.backend.largest_passed;
   r.json["k_largest_passed_sampled_max"] = largest_passed;
   r.json["largest_node_at_end"] = stats.backend.largest_node;
@@ -174,12 +147,12 @@ EngineResult RunTreemap(const WorldSpec& world, const TreemapRunOptions& o) {
 }
 
 EngineResult RunEkf(const WorldSpec& world, const EkfRunOptions& o) {
-  std::unique_ptr<StepStream> stream = OpenWorld(world);
-  WorldStep w;
+  std::unique_ptr<StepSource> stream = OpenWorld(world);
+  Step w;
   if (!stream->Next(&w)) throw std::invalid_argument(world.Id() + ": no steps");
   EkfOptions options;
   EkfSlam2D ekf(options, w.first_pose);
-  LandmarkCounter n;
+  int n = 0;  // landmarks so far
   StepProfile profile;
   std::vector<double> cpu;
   std::vector<int> n_at;
@@ -187,14 +160,14 @@ EngineResult RunEkf(const WorldSpec& world, const EkfRunOptions& o) {
   std::string stopped;
   bool more = true;
   for (; more; more = stream->Next(&w)) {
-    if (n.Add(w.observations) > o.max_landmarks) {
+    n = LandmarksAfter(w, n);
+    if (n > o.max_landmarks) {
       stopped = "state would exceed max_landmarks = " + std::to_string(o.max_landmarks);
       break;
     }
-    const double c0 = ThreadCpuSeconds();
-    if (w.pose > 0) ekf.Predict(w.odometry, w.odometry_information);
-    ekf.Observe(w.observations);
-    const double dt = ThreadCpuSeconds() - c0;
+    const double c0 = experiments::ThreadCpuSeconds();
+    ekf.Apply(w);
+    const double dt = experiments::ThreadCpuSeconds() - c0;
     cpu.push_back(dt);
     n_at.push_back(ekf.summary().landmarks);
     profile.Add(ekf.summary().landmarks, dt);
@@ -206,7 +179,7 @@ EngineResult RunEkf(const WorldSpec& world, const EkfRunOptions& o) {
       break;
     }
     if (w.pose % 500 == 0 && w.pose > 0)
-      Progress(world.Id() + " ekf: step " + std::to_string(w.pose) + ", n " + std::to_string(n_at.back()));
+      experiments::Progress("complexity", world.Id() + " ekf: step " + std::to_string(w.pose) + ", n " + std::to_string(n_at.back()));
   }
   EngineResult r;
   r.complete = stopped.empty();
@@ -229,7 +202,7 @@ EngineResult RunEkf(const WorldSpec& world, const EkfRunOptions& o) {
   r.json["budget"] = {{"max_landmarks", o.max_landmarks}, {"max_seconds", o.max_seconds}};
   r.json["profile"] = profile.ToJson();
   if (r.complete) {
-    r.landmarks.resize(static_cast<size_t>(n.count), Vector2(NAN, NAN));
+    r.landmarks.resize(static_cast<size_t>(n), Vector2(NAN, NAN));
     for (int id : ekf.landmark_ids()) r.landmarks[static_cast<size_t>(id)] = ekf.Landmark(id);
   }
   return r;
@@ -240,10 +213,10 @@ EngineResult RunCeres(const WorldSpec& world, int max_iterations) {
   Problem2D p = BuildProblem(world, &counts);
   GroundTruthOptions g;
   g.max_iterations = max_iterations;
-  const double c0 = ThreadCpuSeconds();
+  const double c0 = experiments::ThreadCpuSeconds();
   const GroundTruthSummary s = SolveGroundTruth(g, &p);
   EngineResult r;
-  r.seconds = ThreadCpuSeconds() - c0;
+  r.seconds = experiments::ThreadCpuSeconds() - c0;
   r.complete = true;
   r.json = {{"solve_seconds", s.seconds},
             {"cpu_seconds", r.seconds},

@@ -57,7 +57,5 @@ EngineResult RunCeres(const WorldSpec& world, int max_iterations);
 // RMS and max distance between two maps over the landmarks both hold.
 nlohmann::json MapDifference(const std::vector<Vector2>& a, const std::vector<Vector2>& b);
 
-double ThreadCpuSeconds();
-void Progress(const std::string& line);
 
 }  // namespace loopbench::complexity

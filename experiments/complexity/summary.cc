@@ -4,16 +4,12 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "loopbench/experiments/run_support.h"
+
 namespace loopbench::complexity {
 namespace {
 
 using nlohmann::json;
-
-const json& Get(const json& j, const char* pointer) {
-  static const json null;
-  const json::json_pointer p(pointer);
-  return j.contains(p) ? j.at(p) : null;
-}
 
 std::string Number(const json& v, const char* format, double scale = 1.0) {
   if (!v.is_number()) return "—";
@@ -69,7 +65,7 @@ std::string SummaryMarkdown(const json& r) {
     const json& e = w["ekf"];
     const json& c = w["ceres"];
     auto skipped = [](const json& j) { return j.contains("skipped") ? "skipped" : "—"; };
-    md << w["n"].get<int>() << " | " << Get(w, "/counts/p_steps").get<int>() << " | "
+    md << w["n"].get<int>() << " | " << experiments::JsonAt(w, "/counts/p_steps").get<int>() << " | "
        << Number(t["median_step_ms"], "%.3f") << " / " << Number(t["p90_step_ms"], "%.3f") << " / "
        << Number(t["slowest_step_ms"], "%.2f") << " | " << Number(t["full_estimate_ms"], "%.3f") << " | "
        << Number(t["memory_bytes"], "%.2f", 1e-6) << "; " << Number(t["memory_bytes_per_landmark"], "%.0f")
@@ -77,14 +73,14 @@ std::string SummaryMarkdown(const json& r) {
        << (e.contains("late_mean_step_ms")
                ? Number(e["late_mean_step_ms"], "%.3f") + (e.value("complete", false) ? "" : " (budget hit)")
                : skipped(e))
-       << " | " << (e.contains("summary") ? Number(Get(e, "/summary/covariance_bytes"), "%.2f", 1e-6) : "—")
+       << " | " << (e.contains("summary") ? Number(experiments::JsonAt(e, "/summary/covariance_bytes"), "%.2f", 1e-6) : "—")
        << " | "
        << (c.contains("solve_seconds")
                ? Number(c["cpu_seconds"], "%.3f") + "; " + Number(c["iterations"], "%.0f") +
                      (c.value("converged", false) ? "" : " (not converged)")
                : skipped(c))
-       << " | " << Number(Get(t, "/map_difference_to_ceres/rms_m"), "%.3f") << " / "
-       << Number(Get(e, "/map_difference_to_ceres/rms_m"), "%.4f") << " |\n";
+       << " | " << Number(experiments::JsonAt(t, "/map_difference_to_ceres/rms_m"), "%.3f") << " / "
+       << Number(experiments::JsonAt(e, "/map_difference_to_ceres/rms_m"), "%.4f") << " |\n";
   }
   md << "\n## Log-log fits (y = a x^b)\n\nCeres: converged solves only.\n\n"
      << "| series | worlds | against | exponent b | R² | points |\n|---|---|---|---|---|---|\n";

@@ -10,92 +10,24 @@
 namespace loopbench::complexity {
 namespace {
 
-// The building's problem cut into robot steps (pose ids are 0..P-1 in driving order, odometry k-1 -> k).
-class BuildingStream : public StepStream {
- public:
-  explicit BuildingStream(std::uint64_t seed) {
-    BuildingOptions options;
-    options.seed = seed;
-    const BuildingWorld world = GenerateBuilding(options);
-    const Problem2D& p = world.problem;
-    steps_.resize(p.poses.size());
-    for (size_t k = 0; k < p.poses.size(); ++k) {
-      steps_[k].pose = static_cast<int>(k);
-      if (p.poses[k].id != static_cast<VertexId>(k)) throw std::logic_error("building: pose ids not 0..P-1");
-    }
-    steps_[0].first_pose = p.poses[0].estimate;
-    for (const PoseEdge& e : p.edges) {
-      if (e.to != e.from + 1) throw std::logic_error("building: an edge that is not odometry");
-      steps_[static_cast<size_t>(e.to)].odometry = e.measurement;
-      steps_[static_cast<size_t>(e.to)].odometry_information = e.information;
-    }
-    for (const Observation& o : p.observations)
-      steps_[static_cast<size_t>(o.pose)].observations.push_back({o.point, o.measurement, o.information});
-  }
-
-  bool Next(WorldStep* step) override {
-    if (next_ >= steps_.size()) return false;
-    *step = steps_[next_++];
-    return true;
-  }
-
- private:
-  std::vector<WorldStep> steps_;
-  size_t next_ = 0;
-};
-
-class MillionStream : public StepStream {
- public:
-  MillionStream(int towers, int stories, std::uint64_t seed) : world_(Options(towers, stories, seed)) {}
-
-  bool Next(WorldStep* step) override {
-    MillionStep s;
-    if (!world_.Next(&s)) return false;
-    step->pose = s.pose;
-    step->level = s.level;
-    step->odometry = s.odometry;
-    step->odometry_information = s.odometry_information;
-    step->first_pose = s.true_pose;  // the start is known (the gauge)
-    step->observations.clear();
-    for (const MillionObservation& o : s.observations)
-      step->observations.push_back({o.landmark, o.measurement, o.information});
-    return true;
-  }
-
- private:
-  static MillionOptions Options(int towers, int stories, std::uint64_t seed) {
-    MillionOptions o;
-    o.towers = towers;
-    o.stories = stories;
-    o.seed = seed;
-    return o;
-  }
-  MillionWorld world_;
-};
-
 // Stops after the first step at which `max_landmarks` distinct landmarks have been seen.
-class PrefixStream : public StepStream {
+class PrefixStream : public StepSource {
  public:
-  PrefixStream(std::unique_ptr<StepStream> inner, int max_landmarks)
+  PrefixStream(std::unique_ptr<StepSource> inner, int max_landmarks)
       : inner_(std::move(inner)), max_(max_landmarks) {}
 
-  bool Next(WorldStep* step) override {
+  bool Next(Step* step) override {
     if (done_ || !inner_->Next(step)) return false;
-    for (const EkfObservation& o : step->observations) {
-      if (static_cast<size_t>(o.landmark) >= seen_.size()) seen_.resize(static_cast<size_t>(o.landmark) + 1);
-      if (!seen_[static_cast<size_t>(o.landmark)]) ++count_;
-      seen_[static_cast<size_t>(o.landmark)] = true;
-    }
+    count_ = LandmarksAfter(*step, count_);  // ids are dense, in order of first sighting
     done_ = count_ >= max_;
     return true;
   }
 
  private:
-  std::unique_ptr<StepStream> inner_;
+  std::unique_ptr<StepSource> inner_;
   int max_;
   int count_ = 0;
   bool done_ = false;
-  std::vector<bool> seen_;
 };
 
 }  // namespace
@@ -140,12 +72,18 @@ WorldSpec ParseWorldSpec(const std::string& text, std::uint64_t seed) {
   return s;
 }
 
-std::unique_ptr<StepStream> OpenWorld(const WorldSpec& spec) {
-  std::unique_ptr<StepStream> s;
+std::unique_ptr<StepSource> OpenWorld(const WorldSpec& spec) {
+  std::unique_ptr<StepSource> s;
   if (spec.kind == "building") {
-    s = std::make_unique<BuildingStream>(spec.seed);
+    BuildingOptions options;
+    options.seed = spec.seed;
+    s = std::make_unique<VectorStepSource>(RobotSteps(GenerateBuilding(options).problem));
   } else if (spec.kind == "million") {
-    s = std::make_unique<MillionStream>(spec.towers, spec.stories, spec.seed);
+    MillionOptions options;
+    options.towers = spec.towers;
+    options.stories = spec.stories;
+    options.seed = spec.seed;
+    s = std::make_unique<MillionWorld>(options);
   } else {
     throw std::invalid_argument("unknown world kind " + spec.kind);
   }
@@ -160,20 +98,21 @@ nlohmann::json WorldCounts::ToJson() const {
 Problem2D BuildProblem(const WorldSpec& spec, WorldCounts* counts) {
   Problem2D p;
   p.source = spec.Id();
-  std::unique_ptr<StepStream> stream = OpenWorld(spec);
-  WorldStep step;
+  std::unique_ptr<StepSource> stream = OpenWorld(spec);
+  Step step;
   std::vector<int> levels;
   while (stream->Next(&step)) {
     const int k = static_cast<int>(p.poses.size());
-    const SE2 x = k == 0 ? step.first_pose : p.poses.back().estimate * step.odometry;
+    if (step.pose != k || step.links.size() != (k == 0 ? 0u : 1u))
+      throw std::logic_error(spec.Id() + ": a step that is not odometry from the previous pose");
+    const SE2 x = k == 0 ? step.first_pose : p.poses.back().estimate * step.links.front().measurement;
     p.poses.push_back({k, x, 0});
-    if (k > 0) p.edges.push_back({k - 1, k, step.odometry, step.odometry_information, 0});
-    for (const EkfObservation& o : step.observations) {
-      if (static_cast<size_t>(o.landmark) >= p.points.size())
-        p.points.resize(static_cast<size_t>(o.landmark) + 1);
-      PointVertex& v = p.points[static_cast<size_t>(o.landmark)];
+    for (const PoseEdge& e : step.links) p.edges.push_back(e);
+    for (const Observation& o : step.observations) {
+      if (static_cast<size_t>(o.point) >= p.points.size()) p.points.resize(static_cast<size_t>(o.point) + 1);
+      PointVertex& v = p.points[static_cast<size_t>(o.point)];
       if (v.line == 0) v = {0, TransformPoint(x, o.measurement), 1};  // line 1 marks "seen"
-      p.observations.push_back({k, o.landmark, o.measurement, o.information, 0});
+      p.observations.push_back(o);
     }
     if (levels.empty() || levels.back() != step.level) levels.push_back(step.level);
   }

@@ -16,9 +16,9 @@
 #include <string>
 #include <vector>
 
-#include "loopbench/ekf/ekf_slam2d.h"
 #include "loopbench/geometry/se2.h"
 #include "loopbench/model/problem2d.h"
+#include "loopbench/model/step.h"
 
 namespace loopbench::complexity {
 
@@ -34,23 +34,8 @@ struct WorldSpec {
 // Throws std::invalid_argument on a malformed spec.
 WorldSpec ParseWorldSpec(const std::string& text, std::uint64_t seed);
 
-struct WorldStep {
-  int pose = 0;
-  int level = 0;
-  SE2 odometry;  // from pose - 1 (g2o convention); identity on the first step
-  Matrix3 odometry_information = Matrix3::Identity();
-  std::vector<EkfObservation> observations;  // landmark ids dense, in order of first sighting
-  SE2 first_pose;                            // first step only: where the robot starts
-};
-
-class StepStream {
- public:
-  virtual ~StepStream() = default;
-  virtual bool Next(WorldStep* step) = 0;
-};
-
 // A fresh stream over the world's steps (deterministic: every call yields the same steps).
-std::unique_ptr<StepStream> OpenWorld(const WorldSpec& spec);
+std::unique_ptr<StepSource> OpenWorld(const WorldSpec& spec);
 
 struct WorldCounts {
   int landmarks = 0;  // n

@@ -1,16 +1,8 @@
 // olson_panels: the map panels of Olson, Leonard & Teller's figure (input, ground truth, Gauss-Seidel, MLR,
-// SGD) at equal time budgets, from a comparison JSON written by experiments/olson2006.
-//
-// The engines are deterministic for a given number of iterations, so the estimate an engine had when its
-// recorded run reached a time budget is recomputed by running it for the iteration count of the first trace
-// row at or past that budget (olson2006 keeps that row in its thinned trace; older files have the nearest
-// later row, and the panel names the time it shows). The recomputed chi2 is checked against the recorded one
-// and both go into panels.json. So the panels need no stored estimates and no quiet machine.
-//
-// Writes DIR/input.png, DIR/reference.png (the true poses of a generated world; Ceres' optimum for a file),
-// DIR/<engine>_<budget>s.png and DIR/panels.json (titles, chi2, grid positions) for plots/charts/panels.py.
-// The reference and engine panels share one world window, so their maps compare at the same scale; the input
-// panel has its own. Exit status: 0 ok, 2 bad usage, 3 bad input (the comparison or its input file missing).
+// SGD) at equal time budgets, from a comparison JSON written by experiments/olson2006. The engines are
+// deterministic per iteration, so each panel is recomputed by running the iteration count at which the
+// recorded run reached its budget, and its chi2 is checked against the recorded one: no stored estimates
+// and no quiet machine needed. Files, layout and exit status: docs/figures.md §(a) Olson 2006 panels.
 
 #include <CLI/CLI.hpp>
 #include <cmath>
@@ -30,10 +22,8 @@
 #include "loopbench/plots/osmesa_renderer.h"
 #include "loopbench/plots/png.h"
 #include "loopbench/plots/scene.h"
-#include "loopbench/relax/gauss_seidel.h"
-#include "loopbench/relax/mlr.h"
+#include "loopbench/engine/registry.h"
 #include "loopbench/report/provenance.h"
-#include "loopbench/sgd/olson.h"
 #include "loopbench/sim/manhattan.h"
 
 namespace loopbench {
@@ -114,21 +104,11 @@ std::map<int, Problem2D> Snapshots(const std::string& engine, const Problem2D& i
   stopping.observer = [&](const TracePoint& t) {
     if (std::find(wanted.begin(), wanted.end(), t.iteration) != wanted.end()) kept[t.iteration] = p;
   };
-  if (engine == "gauss-seidel") {
-    GaussSeidelOptions o;
-    o.stopping = stopping;
-    SolveGaussSeidel(o, &p);
-  } else if (engine == "mlr") {
-    MlrOptions o;
-    o.stopping = stopping;
-    SolveMlr(o, &p);
-  } else {
-    SgdOptions o;
-    o.stopping = stopping;
-    SolveSgd(o, &p);
-    // SolveSgd moves its final map rigidly so the gauge pose stays put; the snapshots are taken before
-    // that, which is the same map whenever the gauge is the lowest-id pose (Manhattan, M3500).
-  }
+  EngineOptions options;
+  options.SetStopping(stopping);
+  // SGD moves its final map rigidly so the gauge pose stays put; the snapshots are taken before that, which
+  // is the same map whenever the gauge is the lowest-id pose (Manhattan, M3500).
+  RunEngine(engine, options, &p);
   return kept;
 }
 

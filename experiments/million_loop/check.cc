@@ -15,16 +15,16 @@ namespace loopbench::million_loop {
 using nlohmann::json;
 
 void WorldRecorder::Add(const MillionStep& step) {
-  const SE2 pose = poses_.empty() ? step.true_pose : poses_.back() * step.odometry;
+  const SE2 pose = poses_.empty() ? step.true_pose : poses_.back() * step.odometry();
   if (!poses_.empty()) {
-    edges_.push_back({step.pose - 1, step.pose, step.odometry, step.odometry_information, 0});
+    edges_.push_back({step.pose - 1, step.pose, step.odometry(), step.odometry_information(), 0});
   }
   poses_.push_back(pose);
-  for (const MillionObservation& obs : step.observations) {
-    if (obs.landmark >= static_cast<int>(points_.size())) points_.resize(obs.landmark + 1);
-    Point& p = points_[static_cast<size_t>(obs.landmark)];
+  for (const Observation& obs : step.observations) {
+    if (obs.point >= static_cast<int>(points_.size())) points_.resize(obs.point + 1);
+    Point& p = points_[static_cast<size_t>(obs.point)];
     if (!p.seen) p = {TransformPoint(pose, obs.measurement), true};
-    observations_.push_back({step.pose, obs.landmark, obs.measurement, obs.information, 0});
+    observations_.push_back({step.pose, obs.point, obs.measurement, obs.information, 0});
   }
 }
 

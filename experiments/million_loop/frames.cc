@@ -23,13 +23,13 @@ LevelFrames::LevelFrames(const FrameOptions& options, const MillionWorld& world,
 void LevelFrames::Observe(const MillionStep& step, const Slam2DDriver& driver) {
   if (options_.dir.empty()) return;
   if (step.level >= static_cast<int>(level_landmarks_.size())) level_landmarks_.resize(step.level + 1);
-  for (const MillionObservation& obs : step.observations) {
-    if (obs.landmark >= static_cast<int>(seen_.size())) seen_.resize(obs.landmark + 1, 0);
-    if (seen_[static_cast<size_t>(obs.landmark)]) continue;
-    seen_[static_cast<size_t>(obs.landmark)] = 1;
-    const int level = world_.LandmarkLevel(obs.landmark);
+  for (const Observation& obs : step.observations) {
+    if (obs.point >= static_cast<int>(seen_.size())) seen_.resize(obs.point + 1, 0);
+    if (seen_[static_cast<size_t>(obs.point)]) continue;
+    seen_[static_cast<size_t>(obs.point)] = 1;
+    const int level = world_.LandmarkLevel(obs.point);
     if (level >= static_cast<int>(level_landmarks_.size())) level_landmarks_.resize(level + 1);
-    level_landmarks_[static_cast<size_t>(level)].push_back(obs.landmark);
+    level_landmarks_[static_cast<size_t>(level)].push_back(obs.point);
   }
   const int t = step.pose;
   if (t < options_.from || (options_.to >= 0 && t > options_.to) ||

@@ -16,6 +16,7 @@
 #include <stdexcept>
 
 #include "check.h"
+#include "loopbench/experiments/run_support.h"
 #include "loopbench/plots/frames.h"
 #include "loopbench/report/provenance.h"
 #include "loopbench/treemap/slam2d_driver.h"
@@ -27,25 +28,9 @@ namespace {
 
 using nlohmann::json;
 
-double CpuNow() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
-
 // Seconds as milliseconds, rounded to the microsecond (the block rows' precision; `per_ms` = 1e6: to the
 // nanosecond, for the modelled costs).
 double Ms(double seconds, double per_ms = 1e3) { return std::round(seconds * 1e3 * per_ms) / per_ms; }
-
-double WallNow() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-double PeakRssMb() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return static_cast<double>(u.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
-}
 
 Slam2DOptions DriverOptions(const Options& o) {
   Slam2DOptions d;
@@ -155,8 +140,7 @@ Result Run(const Options& o) {
   double total_cpu = 0, total_wall = 0, slowest_cpu = 0;
   int slowest_step = -1, slowest_level = 0, waypoints = 0;
   MillionStep ms;
-  Slam2DStep step;
-  const double t_start = WallNow();
+  const double t_start = experiments::WallSeconds();
   double last_checkpoint = t_start;
   auto checkpoint = [&](int at) {
     json partial = out;
@@ -164,10 +148,10 @@ Result Run(const Options& o) {
     partial["world"] = world.stats().ToJson();
     partial["totals"] = {{"steps", at + 1},
                          {"cpu_seconds", total_cpu},
-                         {"run_wall_seconds", WallNow() - t_start},
+                         {"run_wall_seconds", experiments::WallSeconds() - t_start},
                          {"slowest_step_cpu_ms", 1e3 * slowest_cpu},
                          {"slowest_step", slowest_step},
-                         {"peak_rss_mb", PeakRssMb()}};
+                         {"peak_rss_mb", experiments::PeakRssMegabytes()}};
     partial["blocks"] = rows;
     partial["full_estimates"] = full_estimates;
     partial["memory_walks"] = walks;
@@ -181,7 +165,7 @@ Result Run(const Options& o) {
     walks.push_back({{"step", at},
                      {"landmarks", world.stats().landmarks},
                      {"engine_memory_mb", static_cast<double>(s.memory_bytes) / 1e6},
-                     {"peak_rss_mb", PeakRssMb()},
+                     {"peak_rss_mb", experiments::PeakRssMegabytes()},
                      {"height", s.height},
                      {"largest_node", s.largest_node},
                      {"leaves", s.leaves},
@@ -190,18 +174,10 @@ Result Run(const Options& o) {
 
   while (world.Next(&ms)) {
     const int t = ms.pose;
-    // The step as the driver takes it.
-    step.pose = ms.pose;
-    step.level = ms.level;
-    step.first_pose = ms.true_pose;  // only read on the first step: the prior's mean (the gauge)
-    step.links.clear();
-    if (t > 0) step.links.push_back({t - 1, t, ms.odometry, ms.odometry_information});
-    step.observations.clear();
     int gap = 0;
-    for (const MillionObservation& obs : ms.observations) {
-      step.observations.push_back({obs.landmark, obs.measurement, obs.information});
-      if (obs.landmark >= static_cast<int>(last_seen.size())) last_seen.resize(obs.landmark + 1, -1);
-      int& seen = last_seen[static_cast<size_t>(obs.landmark)];
+    for (const Observation& obs : ms.observations) {
+      if (obs.point >= static_cast<int>(last_seen.size())) last_seen.resize(obs.point + 1, -1);
+      int& seen = last_seen[static_cast<size_t>(obs.point)];
       if (seen >= 0) gap = std::max(gap, t - seen);
       seen = t;
     }
@@ -217,9 +193,9 @@ Result Run(const Options& o) {
       events.back().max_gap = std::max(events.back().max_gap, gap);
     }
 
-    const double c0 = CpuNow(), w0 = WallNow();
-    const Slam2DStepRecord& r = driver.Step(step);
-    const double cpu = CpuNow() - c0, wall = WallNow() - w0;
+    const double c0 = experiments::ThreadCpuSeconds(), w0 = experiments::WallSeconds();
+    const Slam2DStepRecord& r = driver.Step(ms);
+    const double cpu = experiments::ThreadCpuSeconds() - c0, wall = experiments::WallSeconds() - w0;
     total_cpu += cpu;
     total_wall += wall;
     if (cpu > slowest_cpu) slowest_cpu = cpu, slowest_step = t, slowest_level = ms.level;
@@ -243,12 +219,12 @@ Result Run(const Options& o) {
     if (ms.waypoint) {
       ++waypoints;
       if (o.full_estimate_every > 0 && waypoints % o.full_estimate_every == 0) {
-        const double f0 = CpuNow();
+        const double f0 = experiments::ThreadCpuSeconds();
         const int estimated = driver.EstimateAll();
         full_estimates.push_back({{"step", t},
                                   {"landmarks", world.stats().landmarks},
                                   {"estimated_variables", estimated},
-                                  {"cpu_ms", 1e3 * (CpuNow() - f0)}});
+                                  {"cpu_ms", 1e3 * (experiments::ThreadCpuSeconds() - f0)}});
       }
     }
     if ((t + 1) % o.memory_walk_every == 0) walk(t);
@@ -271,17 +247,17 @@ Result Run(const Options& o) {
           {"mean_update_ms", Ms(block.sum_update / block.steps)},
           {"mean_estimate_ms", Ms(block.sum_estimate / block.steps)},
           {"worst_case_cost_ms", Ms(driver.treemap().WorstCaseCost(), 1e6)},
-          {"peak_rss_mb", PeakRssMb()}};
+          {"peak_rss_mb", experiments::PeakRssMegabytes()}};
       for (const auto& [key, value] : row) rows[key].push_back(value);
       ++row_count;
       block = Block{};
-      if (o.checkpoint_seconds > 0 && WallNow() - last_checkpoint > o.checkpoint_seconds) {
+      if (o.checkpoint_seconds > 0 && experiments::WallSeconds() - last_checkpoint > o.checkpoint_seconds) {
         checkpoint(t);
-        last_checkpoint = WallNow();
+        last_checkpoint = experiments::WallSeconds();
       }
       if (tty && row_count % 50 == 0) {
         std::cerr << "\rmillion_loop: step " << t << ", n " << ws.landmarks << ", "
-                  << static_cast<int>(WallNow() - t_start) << " s    " << std::flush;
+                  << static_cast<int>(experiments::WallSeconds() - t_start) << " s    " << std::flush;
       }
     }
   }
@@ -289,9 +265,9 @@ Result Run(const Options& o) {
   const int last = world.stats().poses - 1;
 
   // The end: a full estimate (timed), the after-snapshot, a last walk over the tree.
-  const double f0 = CpuNow();
+  const double f0 = experiments::ThreadCpuSeconds();
   driver.EstimateAll();
-  const double final_full_ms = 1e3 * (CpuNow() - f0);
+  const double final_full_ms = 1e3 * (experiments::ThreadCpuSeconds() - f0);
   start.TakeAfter(driver, last);
   walk(last);
   const Slam2DStats ds = driver.stats();
@@ -315,7 +291,7 @@ Result Run(const Options& o) {
   out["totals"] = {{"steps", last + 1},
                    {"cpu_seconds", total_cpu},
                    {"wall_seconds", total_wall},
-                   {"run_wall_seconds", WallNow() - t_start},
+                   {"run_wall_seconds", experiments::WallSeconds() - t_start},
                    {"mean_step_cpu_ms", 1e3 * total_cpu / std::max(1, last + 1)},
                    {"slowest_step_cpu_ms", 1e3 * slowest_cpu},
                    {"slowest_step", slowest_step},
@@ -323,7 +299,7 @@ Result Run(const Options& o) {
                    {"final_full_estimate_cpu_ms", final_full_ms},
                    {"max_full_estimate_cpu_ms", max_full},
                    {"peak_engine_memory_mb", peak_engine_mb},
-                   {"peak_rss_mb", PeakRssMb()},
+                   {"peak_rss_mb", experiments::PeakRssMegabytes()},
                    {"poses_dropped", ds.dropped_poses},
                    {"poses_sparsified", ds.sparsified_poses},
                    {"frames_written", frames.written()},
@@ -359,7 +335,7 @@ Result Run(const Options& o) {
     << "mean step: " << 1e3 * total_cpu / std::max(1, last + 1) << " ms CPU\n"
     << "full estimate: " << final_full_ms << " ms at the end, max " << max_full
     << " ms (original 421-442 ms)\n"
-    << "engine memory: " << peak_engine_mb << " MB, peak RSS " << PeakRssMb()
+    << "engine memory: " << peak_engine_mb << " MB, peak RSS " << experiments::PeakRssMegabytes()
     << " MB (original 1,050.6 MB)\n";
   if (final_loop) {
     s << "final loop: closes at step " << final_loop->first_step << " (level " << final_loop->level

@@ -19,12 +19,12 @@ void StartStory::Observe(const MillionStep& step) {
   if (level_ < 0) level_ = step.level, tower_ = step.tower, story_ = step.story;
   if (step.level != level_) return;
   if (steps_on_level_++ % 4 == 0) true_path_.push_back(step.true_pose.translation());
-  for (const MillionObservation& obs : step.observations) {
-    if (obs.landmark >= static_cast<int>(known_.size())) known_.resize(obs.landmark + 1, 0);
-    char& k = known_[static_cast<size_t>(obs.landmark)];
-    if (k || world_.LandmarkLevel(obs.landmark) != level_) continue;
+  for (const Observation& obs : step.observations) {
+    if (obs.point >= static_cast<int>(known_.size())) known_.resize(obs.point + 1, 0);
+    char& k = known_[static_cast<size_t>(obs.point)];
+    if (k || world_.LandmarkLevel(obs.point) != level_) continue;
     k = 1;
-    landmarks_.push_back(obs.landmark);
+    landmarks_.push_back(obs.point);
   }
 }
 

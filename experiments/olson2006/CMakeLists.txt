@@ -1,4 +1,1 @@
-add_executable(olson2006 main.cc olson2006.cc)
-target_link_libraries(olson2006 PRIVATE loopbench::core loopbench::report loopbench::sim loopbench::plots
-                                        CLI11::CLI11)
-loopbench_warnings(olson2006)
+loopbench_experiment(olson2006 SOURCES olson2006.cc LIBS loopbench::plots)

@@ -6,12 +6,15 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 
+#include "loopbench/experiments/run_support.h"
 #include "loopbench/ceres/ground_truth.h"
+#include "loopbench/engine/registry.h"
 #include "loopbench/io/format.h"
 #include "loopbench/model/chi2.h"
 #include "loopbench/model/input_error.h"
@@ -82,11 +85,11 @@ json ThinTrace(const json& trace) {
   return thin;
 }
 
-json TimesToLevels(const IterativeSummary& s, double chi2_star) {
+json TimesToLevels(const std::vector<TracePoint>& trace, double chi2_star) {
   json levels = json::object();
   for (double level : kLevels) {
     json hit = nullptr;
-    for (const TracePoint& t : s.trace) {
+    for (const TracePoint& t : trace) {
       if (t.chi2 <= level * chi2_star) {
         hit = {{"seconds", t.seconds}, {"iteration", t.iteration}};
         break;
@@ -121,37 +124,19 @@ json Compare(const Input& in, const Options& o) {
   StoppingRule stopping;
   stopping.max_seconds = o.seconds_per_engine;
 
+  // The three engines through the registry, each with its own iteration cap under the shared time budget.
+  const std::map<std::string, int> max_iterations = {{"gauss-seidel", o.max_gauss_seidel_sweeps},
+                                                     {"mlr", o.max_mlr_cycles},
+                                                     {"sgd", o.max_sgd_iterations}};
   json engines = json::object();
-  auto record = [&](const std::string& name, const IterativeSummary& s, const Problem2D& solved) {
-    json e = ToJson(s);
-    e["trace"] = ThinTrace(e["trace"]);
-    e["trace_thinned"] = "about 20 points per decade of iterations, and the last";
-    e["time_to_level"] = TimesToLevels(s, chi2_star);
-    if (!in.truth.empty()) e["rms_position_error_m"] = AlignedRmsError(solved, in.truth);
-    engines[name] = e;
-  };
-  {
+  for (const auto& [name, cap] : max_iterations) {
     Problem2D p = in.problem;
-    GaussSeidelOptions gs;
-    gs.stopping = stopping;
-    gs.stopping.max_iterations = o.max_gauss_seidel_sweeps;
-    record("gauss-seidel", SolveGaussSeidel(gs, &p), p);
-  }
-  {
-    Problem2D p = in.problem;
-    MlrOptions mlr;
-    mlr.stopping = stopping;
-    mlr.stopping.max_iterations = o.max_mlr_cycles;
-    record("mlr", SolveMlr(mlr, &p), p);
-  }
-  {
-    Problem2D p = in.problem;
-    SgdOptions sgd;
-    sgd.stopping = stopping;
-    sgd.stopping.max_iterations = o.max_sgd_iterations;
+    EngineOptions options;
+    StoppingRule rule = stopping;
+    rule.max_iterations = cap;
     std::optional<FrameWriter> frames;
     Problem2D truth;
-    if (!o.frames_dir.empty() && !in.truth.empty()) {  // the generated world
+    if (name == "sgd" && !o.frames_dir.empty() && !in.truth.empty()) {  // the generated world
       truth = in.problem;
       for (size_t i = 0; i < truth.poses.size(); ++i) truth.poses[i].estimate = in.truth[i];
       FrameOptions f;
@@ -161,14 +146,18 @@ json Compare(const Input& in, const Options& o) {
       f.text["engine"] = "sgd";
       f.text["Caption"] = "SGD on " + in.name + " (ground truth in light green)";
       frames.emplace(f, FrameBounds(p, &truth), &truth);
-      sgd.stopping.observer = [&](const TracePoint& t) { frames->Observe(p, t); };
+      rule.observer = [&](const TracePoint& t) { frames->Observe(p, t); };
     }
-    const IterativeSummary s = SolveSgd(sgd, &p);
+    options.SetStopping(rule);
+    const EngineSummary s = RunEngine(name, options, &p);
     if (frames) frames->Finish(p, s.trace.back());
-    record("sgd", s, p);
-    if (frames)
-      engines["sgd"]["frames"] = {
-          {"dir", o.frames_dir}, {"every", o.frames_every}, {"written", frames->frames()}};
+    json e = ToJson(s, true);
+    e["trace"] = ThinTrace(e["trace"]);
+    e["trace_thinned"] = "about 20 points per decade of iterations, and the last";
+    e["time_to_level"] = TimesToLevels(s.trace, chi2_star);
+    if (!in.truth.empty()) e["rms_position_error_m"] = AlignedRmsError(p, in.truth);
+    if (frames) e["frames"] = {{"dir", o.frames_dir}, {"every", o.frames_every}, {"written", frames->frames()}};
+    engines[name] = e;
   }
   result["engines"] = engines;
   if (!in.truth.empty()) {
@@ -230,12 +219,6 @@ Input FromFile(const std::string& path) {
           path};
 }
 
-void WriteJson(const std::filesystem::path& path, const json& j) {
-  std::ofstream out(path);
-  if (!out) throw InputError(path.string(), 0, "cannot open for writing");
-  out << j.dump(1) << "\n";
-}
-
 std::string Cell(const json& j) {
   if (j.is_null()) return "—";
   std::ostringstream s;
@@ -244,15 +227,9 @@ std::string Cell(const json& j) {
   return s.str();
 }
 
-double PeakRssMegabytes() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
-}
-
 // Part (3): the seed's scale claim (1 M poses, 2 M constraints, 176 MB): generate, then time SGD passes.
 json Scale(const Options& o) {
-  const double rss_before = PeakRssMegabytes();
+  const double rss_before = experiments::PeakRssMegabytes();
   ManhattanOptions m;
   m.poses = o.scale_poses;
   m.seed = o.seed;
@@ -260,7 +237,7 @@ json Scale(const Options& o) {
   ManhattanWorld world = GenerateManhattan(m);
   const double generate_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const double rss_world = PeakRssMegabytes();
+  const double rss_world = experiments::PeakRssMegabytes();
   SgdOptions sgd;
   sgd.stopping.max_iterations = o.scale_iterations;
   const IterativeSummary s = SolveSgd(sgd, &world.problem);
@@ -272,7 +249,7 @@ json Scale(const Options& o) {
           {"sgd_trace", ThinTrace(ToJson(s)["trace"])},
           {"peak_rss_mb_before", rss_before},
           {"peak_rss_mb_after_generation", rss_world},
-          {"peak_rss_mb_after_sgd", PeakRssMegabytes()},
+          {"peak_rss_mb_after_sgd", experiments::PeakRssMegabytes()},
           {"note",
            "peak RSS of the whole process: Problem2D world (with the edges' full 3x3 information and line "
            "numbers) plus the SGD state; the seed's 176 MB is for the SGD state alone"}};
@@ -355,7 +332,7 @@ std::string Run(const Options& o) {
       }
     }
     r["time_ratio_to_sgd"] = ratio_json;
-    WriteJson(dir / ("comparison_" + in.name + ".json"), r);
+    experiments::WriteJson(dir / ("comparison_" + in.name + ".json"), r);
     for (const char* engine : {"gauss-seidel", "mlr", "sgd"}) {
       const json& e = r["engines"][engine];
       md << "| " << in.name << " | " << r["chi2_star"].get<double>() << " | " << engine << " | "
@@ -380,7 +357,7 @@ std::string Run(const Options& o) {
     r["provenance"] = CollectProvenance({in.path, in.seed, o.command_line});
     poor.push_back(r);
   }
-  WriteJson(dir / "poor_initial.json", {{"runs", poor}, {"options", ToJson(o)}});
+  experiments::WriteJson(dir / "poor_initial.json", {{"runs", poor}, {"options", ToJson(o)}});
   if (o.scale_poses > 0) {
     json scale = Scale(o);
     md << "\nScale: " << scale["poses"].get<int>() << " poses, " << scale["constraints"].get<int>()
@@ -388,7 +365,7 @@ std::string Run(const Options& o) {
        << " s per iteration, peak RSS " << scale["peak_rss_mb_after_sgd"].get<double>() << " MB\n";
     scale["options"] = ToJson(o);
     scale["provenance"] = CollectProvenance({"", o.seed, o.command_line});
-    WriteJson(dir / "scale.json", scale);
+    experiments::WriteJson(dir / "scale.json", scale);
   }
   std::ofstream(dir / "summary.md") << md.str();
   return md.str();

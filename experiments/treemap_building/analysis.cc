@@ -11,6 +11,7 @@
 #include <string>
 #include <unordered_map>
 
+#include "loopbench/experiments/run_support.h"
 #include "loopbench/ceres/ground_truth.h"
 #include "loopbench/ceres/linear_solve.h"
 #include "loopbench/geometry/angles.h"
@@ -199,12 +200,12 @@ json SeriesJson(const std::vector<Slam2DStepRecord>& trace, const std::vector<St
   return s;
 }
 
-int FirstLoopClosure(const std::vector<Slam2DStep>& steps, int gap) {
+int FirstLoopClosure(const std::vector<Step>& steps, int gap) {
   std::unordered_map<int, int> last_seen;  // landmark -> last step observing it
   for (size_t k = 0; k < steps.size(); ++k) {
     const int step = static_cast<int>(k);
-    for (const Slam2DObservation& o : steps[k].observations) {
-      const auto [it, inserted] = last_seen.try_emplace(o.landmark, step);
+    for (const Observation& o : steps[k].observations) {
+      const auto [it, inserted] = last_seen.try_emplace(o.point, step);
       if (!inserted && step - it->second > gap) return step;
       it->second = step;
     }
@@ -287,7 +288,7 @@ json LogGrowthJson(const std::vector<Slam2DStepRecord>& trace, int first_loop_st
     before["note"] =
         "fits over steps 10 .. first_loop_step - 1, before any landmark is seen again after loop_gap "
         "steps: the map has no large loop yet. Closing one needs separators that cut it twice, so k "
-        "rises after it and the cost with about k^3 (treemap.md 1.6: O(k^3 log n))";
+        "rises after it and the cost with about k^3 (docs/treemap.md §1.6: O(k^3 log n))";
   }
   json out = {{"by_half_decade_of_steps", bins},
               {"model", "worst_case_cost_us ~ a + b ln(step), steps >= 10"},
@@ -373,7 +374,7 @@ double Chi2At(Problem2D problem, const std::vector<SE2>& poses, const std::vecto
   return Chi2(problem);
 }
 
-// The treemap's estimate against Ceres on exactly the driver's current leaves (treemap.md §5).
+// The treemap's estimate against Ceres on exactly the driver's current leaves (docs/treemap.md §5).
 json LinearCheck(Slam2DDriver& driver, size_t poses, size_t points) {
   const Eigen::VectorXd x = driver.treemap().Estimate();
   const double treemap_cost = driver.treemap().MinimumCost();
@@ -413,20 +414,6 @@ json Against(const std::vector<SE2>& poses, const std::vector<Vector2>& landmark
   return {{"landmarks", ToJson(PointDifference(landmarks, ref_landmarks))},
           {"landmarks_after_rigid_alignment", ToJson(AlignedPointDifference(landmarks, ref_landmarks))},
           {"pose_positions", ToJson(PositionDifference(poses, ref_poses, use_poses))}};
-}
-
-double PeakRssMegabytes() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // KiB on Linux
-}
-
-double CurrentRssMegabytes() {
-  std::ifstream in("/proc/self/status");
-  for (std::string line; std::getline(in, line);) {
-    if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;  // "VmRSS:  1234 kB"
-  }
-  return std::numeric_limits<double>::quiet_NaN();
 }
 
 }  // namespace loopbench::treemap_building

@@ -59,7 +59,7 @@ nlohmann::json SeriesJson(const std::vector<Slam2DStepRecord>& trace, const std:
 
 // The first step (index into `steps`) that observes a landmark last observed more than `gap` steps before:
 // where the first large loop closes. -1 when none does.
-int FirstLoopClosure(const std::vector<Slam2DStep>& steps, int gap);
+int FirstLoopClosure(const std::vector<Step>& steps, int gap);
 
 // worst_case_cost against log(step): the fit, the linear fit for contrast, and ratios at steps 330 and
 // 3300 (or the last step) of the cost and of its running maximum; the same fits over the steps before
@@ -85,7 +85,8 @@ nlohmann::json MemoryGrowthJson(const std::vector<Slam2DStepRecord>& trace,
 double Chi2At(Problem2D problem, const std::vector<SE2>& poses, const std::vector<Vector2>& landmarks);
 
 // The driver's current estimate (Treemap::Estimate) against Ceres on exactly the driver's current leaves
-// (treemap.md §5): max abs differences over landmarks and the poses still represented, both minimum costs.
+// (docs/treemap.md §5): max abs differences over landmarks and the poses still represented, both minimum
+// costs.
 nlohmann::json LinearCheck(Slam2DDriver& driver, size_t poses, size_t points);
 
 // Landmarks (raw and after rigid alignment) and pose positions (where use_poses, or all) against a
@@ -95,7 +96,5 @@ nlohmann::json Against(const std::vector<SE2>& poses, const std::vector<Vector2>
                        const std::vector<char>& use_poses);
 
 // Peak resident set of this process so far, and the current one, in MB.
-double PeakRssMegabytes();
-double CurrentRssMegabytes();
 
 }  // namespace loopbench::treemap_building

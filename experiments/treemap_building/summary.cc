@@ -4,17 +4,12 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "loopbench/experiments/run_support.h"
+
 namespace loopbench::treemap_building {
 namespace {
 
 using nlohmann::json;
-
-// The value at a JSON pointer ("/a/b"), or null.
-const json& Get(const json& j, const char* pointer) {
-  static const json null;
-  const json::json_pointer p(pointer);
-  return j.contains(p) ? j.at(p) : null;
-}
 
 std::string Number(const json& v, const char* format) {
   if (v.is_null()) return "—";
@@ -112,16 +107,16 @@ std::string SummaryMarkdown(const json& building, const std::vector<json>& varia
     md << "| " << row.label << " | ";
     md << (std::string(row.pointer) == "/tree/k_largest_node_max_over_steps" ? "≈ 16" : "") << " |";
     for (const json& v : variants) {
-      json value = Get(v, row.pointer);
+      json value = experiments::JsonAt(v, row.pointer);
       if (value.is_number() && row.scale != 1) value = value.get<double>() * row.scale;
       std::string cell = Number(value, row.format);
-      if (row.contrast != nullptr) cell += " (" + Number(Get(v, row.contrast), row.format) + ")";
+      if (row.contrast != nullptr) cell += " (" + Number(experiments::JsonAt(v, row.contrast), row.format) + ")";
       md << " " << cell << " |";
     }
     md << "\n";
   }
   for (const json& v : variants) {
-    const json& laps = Get(v, "/worst_case_cost_by_lap/laps");
+    const json& laps = experiments::JsonAt(v, "/worst_case_cost_by_lap/laps");
     if (!laps.is_array()) continue;
     md << "\nWorst-case cost per lap, " << v["variant"].get<std::string>()
        << " (median / max us; k and height: max over the lap; leaves at its end):";
@@ -131,14 +126,14 @@ std::string SummaryMarkdown(const json& building, const std::vector<json>& varia
          << l["largest_node_max"].get<int>() << ", h " << l["height_max"].get<int>() << ", "
          << l["leaves_at_end"].get<int>() << " leaves";
     }
-    const json& after = Get(v, "/worst_case_cost_by_lap/after_first_lap");
+    const json& after = experiments::JsonAt(v, "/worst_case_cost_by_lap/after_first_lap");
     md << ". Laps 2 on: last lap's median / second's "
        << Number(after["median_ratio_last_lap_over_second"], "%.2f") << " (ln ratio "
        << Number(after["log_ratio_for_reference"], "%.2f") << ", steps ratio "
        << Number(after["steps_ratio"], "%.2f") << ").\n";
   }
   for (const json& v : variants) {
-    const json& bins = Get(v, "/worst_case_cost_growth/by_half_decade_of_steps");
+    const json& bins = experiments::JsonAt(v, "/worst_case_cost_growth/by_half_decade_of_steps");
     if (!bins.is_array() || bins.empty()) continue;
     md << "\nWorst-case cost by half-decade of steps, " << v["variant"].get<std::string>()
        << " (medians of the cost, of the worst path in units of c(k), of k and of the height):";
@@ -150,33 +145,33 @@ std::string SummaryMarkdown(const json& building, const std::vector<json>& varia
     }
     md << ".\n";
   }
-  md << "\nCeres' optimum (chi2* = " << Number(Get(building, "/chi2_star"), "%.4f")
+  md << "\nCeres' optimum (chi2* = " << Number(experiments::JsonAt(building, "/chi2_star"), "%.4f")
      << ", best of four starts) against the truth: RMS landmark error "
-     << Number(Get(building, "/ceres_optimum_vs_ground_truth/landmarks/rms_m"), "%.5f")
+     << Number(experiments::JsonAt(building, "/ceres_optimum_vs_ground_truth/landmarks/rms_m"), "%.5f")
      << " m, RMS pose position "
-     << Number(Get(building, "/ceres_optimum_vs_ground_truth/pose_positions/rms_m"), "%.5f")
-     << " m. Dead reckoning: " << Number(Get(building, "/input_vs_ground_truth/landmarks/rms_m"), "%.3f")
-     << " m / " << Number(Get(building, "/input_vs_ground_truth/pose_positions/rms_m"), "%.3f") << " m.\n";
+     << Number(experiments::JsonAt(building, "/ceres_optimum_vs_ground_truth/pose_positions/rms_m"), "%.5f")
+     << " m. Dead reckoning: " << Number(experiments::JsonAt(building, "/input_vs_ground_truth/landmarks/rms_m"), "%.3f")
+     << " m / " << Number(experiments::JsonAt(building, "/input_vs_ground_truth/pose_positions/rms_m"), "%.3f") << " m.\n";
   const auto find = [&](const char* name) -> const json& {
     static const json null;
     for (const json& v : variants)
       if (v["variant"] == name) return v;
     return null;
   };
-  if (const json& loss = Get(find("sparsified"), "/accuracy/loss_vs_default"); !loss.is_null()) {
+  if (const json& loss = experiments::JsonAt(find("sparsified"), "/accuracy/loss_vs_default"); !loss.is_null()) {
     md << "\nSparsification's loss against the default map: RMS landmark difference "
-       << Number(Get(loss, "/landmarks_vs_default/rms_m"), "%.5f") << " m (max "
-       << Number(Get(loss, "/landmarks_vs_default/max_m"), "%.5f") << " m); chi2 given the landmarks +"
-       << Number(Get(loss, "/chi2_given_landmarks_increase"), "%.3f") << " ("
-       << Number(Get(loss, "/chi2_given_landmarks_relative_increase"), "%.2e") << " relative).\n";
+       << Number(experiments::JsonAt(loss, "/landmarks_vs_default/rms_m"), "%.5f") << " m (max "
+       << Number(experiments::JsonAt(loss, "/landmarks_vs_default/max_m"), "%.5f") << " m); chi2 given the landmarks +"
+       << Number(experiments::JsonAt(loss, "/chi2_given_landmarks_increase"), "%.3f") << " ("
+       << Number(experiments::JsonAt(loss, "/chi2_given_landmarks_relative_increase"), "%.2e") << " relative).\n";
   }
-  const json& passes = Get(find("exact"), "/accuracy/after_relinearization_passes");
+  const json& passes = experiments::JsonAt(find("exact"), "/accuracy/after_relinearization_passes");
   if (passes.is_array()) {
     for (const json& p : passes) {
       md << "\nExact map after " << p["pass"].get<int>() << " Gauss-Newton pass(es): chi2 "
          << Number(p["chi2"], "%.6f") << ", RMS landmark vs Ceres' optimum "
-         << Number(Get(p, "/vs_ceres_optimum/landmarks/rms_m"), "%.2e") << " m, poses "
-         << Number(Get(p, "/vs_ceres_optimum/pose_positions/rms_m"), "%.2e") << " m.";
+         << Number(experiments::JsonAt(p, "/vs_ceres_optimum/landmarks/rms_m"), "%.2e") << " m, poses "
+         << Number(experiments::JsonAt(p, "/vs_ceres_optimum/pose_positions/rms_m"), "%.2e") << " m.";
     }
     md << "\n";
   }

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "analysis.h"
+#include "loopbench/experiments/run_support.h"
 #include "loopbench/ceres/ground_truth.h"
 #include "loopbench/io/format.h"
 #include "loopbench/model/chi2.h"
@@ -84,12 +85,6 @@ json CostModelJson() {
            "machine); the fit is recorded for comparison"}};
 }
 
-void WriteJson(const std::filesystem::path& path, const json& j) {
-  std::ofstream out(path);
-  if (!out) throw InputError(path.string(), 0, "cannot open for writing");
-  out << j.dump(1) << "\n";
-}
-
 }  // namespace
 
 bool Options::IsValid(std::string* error) const {
@@ -155,7 +150,7 @@ std::string Run(const Options& o) {
   const std::filesystem::path dir(o.out_dir);
   std::filesystem::create_directories(dir);
   Input in = LoadInput(o);
-  const std::vector<Slam2DStep> steps = RobotSteps(in.problem);
+  const std::vector<Step> steps = RobotSteps(in.problem);
   const json provenance = CollectProvenance({in.path, in.seed, o.command_line});
   in.provenance = provenance;
 
@@ -172,7 +167,7 @@ std::string Run(const Options& o) {
       {"m_measurement_rows", 29142},
       {"p_steps", 3297},
       {"k", 16},
-      {"source", "the seed's slides (treemap.md 3a), DLR Spatial Cognition data set"}};
+      {"source", "the seed's slides (docs/treemap.md §3a), DLR Spatial Cognition data set"}};
   if (!in.world_stats.is_null()) building["world_stats"] = in.world_stats;
   building["dlr_reference"] = DlrReferenceStats();
   building["chi2_input"] = Chi2(in.problem);
@@ -186,7 +181,7 @@ std::string Run(const Options& o) {
     building["input_vs_ground_truth"] = Against(dr, dl, in.true_poses, in.true_landmarks, {});
   }
   if (o.nonlinear_optimum) {
-    Progress("Ceres' nonlinear optimum from every start");
+    experiments::Progress("treemap_building", "Ceres' nonlinear optimum from every start");
     Problem2D p = in.problem;
     GroundTruthOptions gt;
     gt.initialisations = GroundTruthOptions::Best();
@@ -202,7 +197,7 @@ std::string Run(const Options& o) {
           Against(ref.optimum_poses, ref.optimum_landmarks, in.true_poses, in.true_landmarks, {});
   }
   if (o.fit_cost_model) {
-    Progress("timing this machine's QRs for the cost model");
+    experiments::Progress("treemap_building", "timing this machine's QRs for the cost model");
     building["cost_model"] = CostModelJson();
   }
 
@@ -211,7 +206,7 @@ std::string Run(const Options& o) {
   VariantResult* sp = nullptr;
   for (const VariantSpec& v : kVariants) {
     if (std::find(o.variants.begin(), o.variants.end(), v.name) == o.variants.end()) continue;
-    Progress(std::string("variant ") + v.name);
+    experiments::Progress("treemap_building", std::string("variant ") + v.name);
     results.push_back(RunVariant(v, in, steps, ref, o));
   }
   for (VariantResult& r : results) {
@@ -233,14 +228,14 @@ std::string Run(const Options& o) {
 
   building["options"] = ToJson(o);
   building["provenance"] = provenance;
-  WriteJson(dir / "building.json", building);
+  experiments::WriteJson(dir / "building.json", building);
   std::vector<json> records;
   for (VariantResult& r : results) {
     r.record["input"] = in.name;
     r.record["counts"] = building["counts"];
     r.record["options"] = ToJson(o);
     r.record["provenance"] = provenance;
-    WriteJson(dir / (r.record["variant"].get<std::string>() + ".json"), r.record);
+    experiments::WriteJson(dir / (r.record["variant"].get<std::string>() + ".json"), r.record);
     records.push_back(r.record);
   }
   const std::string md = SummaryMarkdown(building, records);

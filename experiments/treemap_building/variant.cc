@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "analysis.h"
+#include "loopbench/experiments/run_support.h"
 #include "loopbench/experiments/map_snapshot.h"
 #include "loopbench/geometry/angles.h"
 #include "loopbench/io/format.h"
@@ -51,12 +52,6 @@ std::vector<Vector2> Landmarks(const Slam2DDriver& d, size_t count) {
   return l;
 }
 
-double ThreadCpuSeconds() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
-
 struct Drive {
   std::unique_ptr<Slam2DDriver> driver;
   std::vector<double> cpu;  // thread CPU seconds of each Step() call
@@ -68,7 +63,7 @@ struct Drive {
 // (`linearised`; approximately: the estimate the last relinearisation used). Those walks cost time inside
 // Step(), so the timed runs are not instrumented.
 // With `frames`, a frame is drawn after each Step() call, outside its clocks.
-Drive RunOnce(Slam2DOptions options, const std::vector<Slam2DStep>& steps, std::vector<StepExtra>* extra,
+Drive RunOnce(Slam2DOptions options, const std::vector<Step>& steps, std::vector<StepExtra>* extra,
               std::vector<SE2>* linearised, TreemapFrameWriter* frames = nullptr) {
   options.record_tree_stats = extra != nullptr;
   Drive d;
@@ -76,9 +71,9 @@ Drive RunOnce(Slam2DOptions options, const std::vector<Slam2DStep>& steps, std::
   std::int64_t qr = 0, lists = 0;
   for (size_t k = 0; k < steps.size(); ++k) {
     const Clock::time_point t0 = Clock::now();
-    const double c0 = ThreadCpuSeconds();
+    const double c0 = experiments::ThreadCpuSeconds();
     const Slam2DStepRecord& record = d.driver->Step(steps[k]);
-    d.cpu.push_back(ThreadCpuSeconds() - c0);
+    d.cpu.push_back(experiments::ThreadCpuSeconds() - c0);
     d.wall += Since(t0);
     if (frames != nullptr) frames->Observe(*d.driver, record);
     if (extra == nullptr) continue;
@@ -134,7 +129,7 @@ json Quantiles(std::vector<double> seconds, const char* suffix) {
 
 }  // namespace
 
-VariantResult RunVariant(const VariantSpec& v, const Input& in, const std::vector<Slam2DStep>& steps,
+VariantResult RunVariant(const VariantSpec& v, const Input& in, const std::vector<Step>& steps,
                          const Reference& ref, const Options& o) {
   const Slam2DOptions driver_options = DriverOptions(v, o);
   std::vector<StepExtra> extra(steps.size());
@@ -153,7 +148,7 @@ VariantResult RunVariant(const VariantSpec& v, const Input& in, const std::vecto
     walls.push_back(d.wall);
     qr_totals.push_back(d.driver->treemap().stats().qr_count);
     driver = std::move(d.driver);
-    Progress(std::string(v.name) + ": run " + std::to_string(rep + 1) + " of " +
+    experiments::Progress("treemap_building", std::string(v.name) + ": run " + std::to_string(rep + 1) + " of " +
              std::to_string(o.repetitions) + ", " + std::to_string(walls.back()) + " s");
   }
   if (o.repetitions == 0) {  // quick: the instrumented run's times (its tree walks inflate the CPU times)
@@ -183,7 +178,7 @@ VariantResult RunVariant(const VariantSpec& v, const Input& in, const std::vecto
     cpu[k] = extra[k].cpu_seconds = c[c.size() / 2];
     wall[k] = trace[k].total_seconds();
   }
-  const double rss_after_run = CurrentRssMegabytes();
+  const double rss_after_run = experiments::CurrentRssMegabytes();
 
   // Full estimate (back-substitution over the whole tree; the tree is up to date): median of 5.
   std::vector<double> full;
@@ -246,7 +241,7 @@ VariantResult RunVariant(const VariantSpec& v, const Input& in, const std::vecto
                  {"sparsified_poses", ds.sparsified_poses}};
   r["memory"] = MemoryGrowthJson(trace, extra);
   r["memory"]["current_rss_mb_after_run"] = rss_after_run;
-  r["memory"]["peak_rss_mb_so_far"] = PeakRssMegabytes();
+  r["memory"]["peak_rss_mb_so_far"] = experiments::PeakRssMegabytes();
   r["memory"]["note"] =
       "bytes: the backend's own count (matrices, lists, node records); RSS: the whole process "
       "(world, Ceres' optimum, earlier variants included)";
@@ -337,11 +332,6 @@ VariantResult RunVariant(const VariantSpec& v, const Input& in, const std::vecto
                      FileFormat::kG2o);
   }
   return result;
-}
-
-void Progress(const std::string& line) {
-  if (isatty(STDERR_FILENO) && std::getenv("CI") == nullptr)
-    std::cerr << "treemap_building: " << line << "\n";
 }
 
 }  // namespace loopbench::treemap_building

@@ -37,7 +37,8 @@ struct VariantSpec {
 inline constexpr VariantSpec kVariants[] = {
     {"exact", true, false, "every pose kept (nothing marginalisable, so no joins), no sparsification"},
     {"default", false, false, "old poses marginalised by joins (the 2DL driver), no sparsification"},
-    {"sparsified", false, true, "old poses marginalised by joins, pose sparsification (treemap.md 1.10)"}};
+    {"sparsified", false, true,
+     "old poses marginalised by joins, pose sparsification (docs/treemap.md §1.10)"}};
 
 // Ceres' nonlinear optimum of the same data, shared by the variants (the truth is in Input).
 struct Reference {
@@ -55,11 +56,10 @@ struct VariantResult {
 };
 
 // Progress on stderr, only when it is a terminal and CI is unset.
-void Progress(const std::string& line);
 
 // The instrumented run (tree statistics per step), options.repetitions timed runs, then the accuracy
 // comparisons on the last run's final map.
-VariantResult RunVariant(const VariantSpec& v, const Input& in, const std::vector<Slam2DStep>& steps,
+VariantResult RunVariant(const VariantSpec& v, const Input& in, const std::vector<Step>& steps,
                          const Reference& ref, const Options& o);
 
 }  // namespace loopbench::treemap_building

@@ -158,14 +158,22 @@ void MillionWorld::Impl::Observe(MillionStep* step) {
     const double sigma_range = options.sigma_range_fraction * range;
     const Matrix2 r = Rotation(bearing);
     const double n_range = sensor_rng.Normal(sigma_range), n_bearing = sensor_rng.Normal(sigma_bearing);
-    MillionObservation obs;
-    obs.landmark = id;
+    Observation obs;
+    obs.pose = step->pose;
+    obs.point = id;
     obs.measurement = rel + r * Vector2(n_range, range * n_bearing);
     obs.information =
         r * Vector2(1 / (sigma_range * sigma_range), 1 / std::pow(range * sigma_bearing, 2)).asDiagonal() *
         r.transpose();
     step->observations.push_back(obs);
   }
+}
+
+bool MillionWorld::Next(Step* step) {
+  MillionStep full;
+  if (!Next(&full)) return false;
+  *step = std::move(static_cast<Step&>(full));
+  return true;
 }
 
 bool MillionWorld::Next(MillionStep* step) {
@@ -177,8 +185,7 @@ bool MillionWorld::Next(MillionStep* step) {
   bool ride = false;
   if (!w.started) {
     w.started = true;
-    step->odometry = SE2();
-    step->odometry_information = Matrix3::Identity();
+    step->links.clear();
   } else {
     while (true) {
       if (w.event == static_cast<int>(w.events.size())) {
@@ -237,9 +244,9 @@ bool MillionWorld::Next(MillionStep* step) {
     }
     const Vector3 e = cov.llt().matrixL() *
                       Vector3(w.odometry_rng.Normal(), w.odometry_rng.Normal(), w.odometry_rng.Normal());
-    step->odometry = truth * Inverse(SE2::FromVector(e));
     const Matrix3 information = cov.inverse();
-    step->odometry_information = 0.5 * (information + information.transpose());
+    step->links.assign(1, PoseEdge{w.stats.poses - 1, w.stats.poses, truth * Inverse(SE2::FromVector(e)),
+                                   0.5 * (information + information.transpose()), 0});
     w.stats.path_length += truth.translation().norm();
     w.pose = next;
   }
@@ -249,6 +256,7 @@ bool MillionWorld::Next(MillionStep* step) {
   step->story = w.story_index;
   step->level = w.tower * w.options.stories + w.story_index;
   step->true_pose = SE2(w.pose.translation(), NormalizeAngle(w.pose.theta()));
+  step->first_pose = step->true_pose;  // the start is known (the gauge); used on step 0 only
   w.Observe(step);
   const int count = static_cast<int>(step->observations.size());
   w.stats.observations += count;

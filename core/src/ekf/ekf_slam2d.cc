@@ -5,6 +5,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
+#include <string>
 
 #include "loopbench/model/residuals.h"
 
@@ -163,20 +164,40 @@ void EkfSlam2D::Update(const std::vector<EkfUpdateBlock>& blocks) {
   summary_.update_rows += m;
 }
 
-void EkfSlam2D::Observe(const std::vector<EkfObservation>& observations) {
+void EkfSlam2D::Apply(const Step& step) {
+  const std::string where = "EkfSlam2D::Apply (pose " + std::to_string(step.pose) + "): ";
+  if (pose_id_ < 0) {
+    if (!step.links.empty()) throw std::invalid_argument(where + "the first step has no earlier pose");
+  } else {
+    if (step.links.size() != 1) {
+      throw std::invalid_argument(where + "the EKF takes one link per step (odometry), got " +
+                                  std::to_string(step.links.size()) + "; loop closures need a pose graph engine");
+    }
+    const PoseEdge& link = step.links.front();
+    if (link.from != pose_id_ || link.to != step.pose) {
+      throw std::invalid_argument(where + "the link must run from the previous pose " +
+                                  std::to_string(pose_id_) + " to the new one");
+    }
+    Predict(link.measurement, link.information);
+  }
+  pose_id_ = step.pose;
+  Observe(step.observations);
+}
+
+void EkfSlam2D::Observe(const std::vector<Observation>& observations) {
   std::vector<EkfUpdateBlock> known;
-  std::vector<const EkfObservation*> fresh;
-  for (const EkfObservation& o : observations) {
-    if (o.landmark < 0) throw std::invalid_argument("EkfSlam2D: negative landmark id");
-    if (!HasLandmark(o.landmark)) {
+  std::vector<const Observation*> fresh;
+  for (const Observation& o : observations) {
+    if (o.point < 0) throw std::invalid_argument("EkfSlam2D: negative landmark id");
+    if (!HasLandmark(o.point)) {
       fresh.push_back(&o);
       continue;
     }
     EkfUpdateBlock b;
-    b.landmark = o.landmark;
+    b.landmark = o.point;
     // Innovation z - h(mean) = -e (residuals.h), and H = J_e.
     // At the current mean: unchanged within a joint update, the last update's result otherwise.
-    b.innovation = -ObservationError(pose(), Landmark(o.landmark), o.measurement, &b.H_r, &b.H_l);
+    b.innovation = -ObservationError(pose(), Landmark(o.point), o.measurement, &b.H_r, &b.H_l);
     b.covariance = CovarianceOf<2>(o.information);
     known.push_back(b);
     if (!options_.joint_update) {
@@ -189,12 +210,12 @@ void EkfSlam2D::Observe(const std::vector<EkfObservation>& observations) {
   // the other sighting.
   std::vector<EkfUpdateBlock> again;
   const SE2 updated = pose();
-  for (const EkfObservation* o : fresh) {
+  for (const Observation* o : fresh) {
     const Matrix2 R = CovarianceOf<2>(o->information);
-    if (HasLandmark(o->landmark)) {
+    if (HasLandmark(o->point)) {
       EkfUpdateBlock b;
-      b.landmark = o->landmark;
-      b.innovation = -ObservationError(updated, Landmark(o->landmark), o->measurement, &b.H_r, &b.H_l);
+      b.landmark = o->point;
+      b.innovation = -ObservationError(updated, Landmark(o->point), o->measurement, &b.H_r, &b.H_l);
       b.covariance = R;
       again.push_back(b);
       continue;
@@ -202,7 +223,7 @@ void EkfSlam2D::Observe(const std::vector<EkfObservation>& observations) {
     Matrix23 G_r;
     Matrix2 G_z;
     const Vector2 l = EkfInitialLandmark(updated, o->measurement, &G_r, &G_z);
-    AugmentLandmark(o->landmark, l, G_r, G_z * R * G_z.transpose());
+    AugmentLandmark(o->point, l, G_r, G_z * R * G_z.transpose());
   }
   Update(again);
 }

@@ -1,17 +1,8 @@
-// The treemap backend's HTP optimiser (docs/treemap.md §1.7, §1.8): insertion, Kernighan-Lin runs of subtree
-// moves, and the joins it makes by itself. Joining and sparsification proper live in backend_join.cc.
-//
-// Moves are evaluated for real: MoveSubtree() relinks the tree and clears only the bookkeeping flags of the
-// two changed paths, RefreshLists() recomputes those lists and costs (no floating point), UndoMove()
-// restores the exact structure, child order included, so every cached factor stays valid. A KL run that
-// keeps moves invalidates the factors of exactly the nodes whose lists were recomputed while it kept them.
-//
-// Candidate moves, our choice where the original's recursiveOptimalDescend prunes with cost bounds: the
-// subtree s ranges over the nodes on lca's worst path and their siblings, two to kSubtreeDepth levels
-// below lca; the destination d over a greedy descent of the other side (at most kDestinationDepth
-// nodes), always into the child sharing more of s's passed variables. On the building, adding the
-// siblings halved the peak height (51 -> 21) and lowered the final worst-case cost by 12 %; deeper searches
-// did not pay for themselves.
+// The treemap backend's HTP optimiser (docs/treemap.md §1.7, §1.8): insertion, Kernighan-Lin runs of
+// subtree moves, and the joins it makes by itself. Joining and sparsification proper live in backend_join.cc.
+// Moves are evaluated for real and undone exactly (MoveSubtree, RefreshLists, UndoMove: lists and costs
+// only, no floating point), so cached factors stay valid; a KL run that keeps moves invalidates the factors
+// of exactly the nodes whose lists it recomputed. The candidate moves and why: docs/treemap.md §1.8.
 
 #include <algorithm>
 #include <limits>

@@ -59,7 +59,7 @@ Slam2DDriver::Slam2DDriver(const Slam2DOptions& options)
   prior_information_ = options_.first_pose_covariance.inverse();
 }
 
-void Slam2DDriver::CheckStep(const Slam2DStep& step) const {
+void Slam2DDriver::CheckStep(const loopbench::Step& step) const {
   const std::string where = "Slam2DDriver::Step (pose " + std::to_string(step.pose) + "): ";
   if (step.pose < 0) throw std::invalid_argument(where + "negative pose id");
   if (HasPose(step.pose)) throw std::invalid_argument(where + "the pose is not new");
@@ -69,7 +69,7 @@ void Slam2DDriver::CheckStep(const Slam2DStep& step) const {
   if (counts_.steps > 0 && step.links.empty()) {
     throw std::invalid_argument(where + "no link to an earlier pose");
   }
-  for (const Slam2DLink& link : step.links) {
+  for (const PoseEdge& link : step.links) {
     if ((link.from == step.pose) == (link.to == step.pose)) {
       throw std::invalid_argument(where + "a link must join the new pose to an earlier one");
     }
@@ -80,8 +80,8 @@ void Slam2DDriver::CheckStep(const Slam2DStep& step) const {
                                   ", which has been marginalised or sparsified (marginalize_poses?)");
     }
   }
-  for (const Slam2DObservation& obs : step.observations) {
-    if (obs.landmark < 0) throw std::invalid_argument(where + "negative landmark id");
+  for (const Observation& obs : step.observations) {
+    if (obs.point < 0) throw std::invalid_argument(where + "negative landmark id");
   }
 }
 
@@ -95,7 +95,7 @@ int Slam2DDriver::NewVariables(int count, int owner, int level) {
   return base;
 }
 
-const Slam2DStepRecord& Slam2DDriver::Step(const Slam2DStep& step) {
+const Slam2DStepRecord& Slam2DDriver::Step(const loopbench::Step& step) {
   CheckStep(step);
   const Clock::time_point t0 = Clock::now();
   const int pv = NewVariables(3, 2 * step.pose, step.level);
@@ -109,13 +109,13 @@ const Slam2DStepRecord& Slam2DDriver::Step(const Slam2DStep& step) {
   if (!step.links.empty()) {
     size_t use = 0;
     for (size_t k = 0; k < step.links.size(); ++k) {
-      const Slam2DLink& link = step.links[k];
+      const PoseEdge& link = step.links[k];
       if (link.from == last_pose_ || link.to == last_pose_) {
         use = k;
         break;
       }
     }
-    const Slam2DLink& link = step.links[use];
+    const PoseEdge& link = step.links[use];
     const bool forward = link.to == step.pose;  // z ~ X_other^-1 X_new
     const int other = forward ? link.from : link.to;
     x = PoseAt(other) * (forward ? link.measurement : Inverse(link.measurement));
@@ -124,11 +124,11 @@ const Slam2DStepRecord& Slam2DDriver::Step(const Slam2DStep& step) {
   estimate_[pv] = x.x();
   estimate_[pv + 1] = x.y();
   estimate_[pv + 2] = x.theta();
-  for (const Slam2DObservation& obs : step.observations) {
-    if (HasLandmark(obs.landmark)) continue;
-    const int lv = NewVariables(2, 2 * obs.landmark + 1, step.level);
-    GrowTo(&landmark_var_, obs.landmark, -1);
-    landmark_var_[obs.landmark] = lv;
+  for (const Observation& obs : step.observations) {
+    if (HasLandmark(obs.point)) continue;
+    const int lv = NewVariables(2, 2 * obs.point + 1, step.level);
+    GrowTo(&landmark_var_, obs.point, -1);
+    landmark_var_[obs.point] = lv;
     const Vector2 l = TransformPoint(x, obs.measurement);  // the measured relative position (§4)
     estimate_[lv] = l.x();
     estimate_[lv + 1] = l.y();
@@ -209,15 +209,15 @@ TreemapLeaf Slam2DDriver::Linearize(const RawLeaf& raw) const {
   const SE2 x = PoseAt(raw.pose);
   if (raw.has_prior)
     builder.Add({pv, pv + 1, pv + 2}, LinearizePosePrior(x, raw.prior_mean, prior_information_));
-  for (const Slam2DLink& link : raw.links) {
+  for (const PoseEdge& link : raw.links) {
     const int fv = pose_var_[link.from], tv = pose_var_[link.to];
     builder.Add({fv, fv + 1, fv + 2, tv, tv + 1, tv + 2},
                 LinearizePoseEdge(PoseAt(link.from), PoseAt(link.to), link.measurement, link.information));
   }
-  for (const Slam2DObservation& obs : raw.observations) {
-    const int lv = landmark_var_[obs.landmark];
+  for (const Observation& obs : raw.observations) {
+    const int lv = landmark_var_[obs.point];
     builder.Add({pv, pv + 1, pv + 2, lv, lv + 1},
-                LinearizeObservation(x, LandmarkAt(obs.landmark), obs.measurement, obs.information));
+                LinearizeObservation(x, LandmarkAt(obs.point), obs.measurement, obs.information));
   }
   return builder.Build();
 }

@@ -8,7 +8,6 @@
 
 #include "loopbench/geometry/angles.h"
 #include "loopbench/model/chi2.h"
-#include "loopbench/model/input_error.h"
 
 namespace loopbench {
 namespace {
@@ -17,59 +16,6 @@ using Clock = std::chrono::steady_clock;
 
 double Seconds(Clock::time_point from, Clock::time_point to) {
   return std::chrono::duration<double>(to - from).count();
-}
-
-// The problem cut into robot steps: steps[k] belongs to the pose of rank k in id order.
-struct StepPlan {
-  std::vector<int> order;  // rank -> pose index
-  std::vector<std::vector<int>> edges;
-  std::vector<std::vector<int>> observations;
-  bool odometry_only = true;  // every pose edge joins poses adjacent in id order
-};
-
-StepPlan PlanSteps(const Problem2D& problem) {
-  StepPlan plan;
-  plan.order = problem.PosesById();
-  const size_t n = plan.order.size();
-  std::vector<int> rank(n);
-  for (size_t k = 0; k < n; ++k) rank[static_cast<size_t>(plan.order[k])] = static_cast<int>(k);
-  plan.edges.resize(n);
-  plan.observations.resize(n);
-  for (size_t e = 0; e < problem.edges.size(); ++e) {
-    const int a = rank[static_cast<size_t>(problem.edges[e].from)];
-    const int b = rank[static_cast<size_t>(problem.edges[e].to)];
-    plan.edges[static_cast<size_t>(std::max(a, b))].push_back(static_cast<int>(e));
-    if (std::abs(a - b) != 1) plan.odometry_only = false;
-  }
-  for (size_t o = 0; o < problem.observations.size(); ++o) {
-    plan.observations[static_cast<size_t>(rank[static_cast<size_t>(problem.observations[o].pose)])].push_back(
-        static_cast<int>(o));
-  }
-  for (size_t k = 1; k < n; ++k) {
-    if (plan.edges[k].empty()) {
-      const PoseVertex& pose = problem.poses[static_cast<size_t>(plan.order[k])];
-      throw InputError(problem.source, pose.line,
-                       "pose " + std::to_string(pose.id) +
-                           " has no edge to a pose with a lower id (treemap adds the poses in id order, each "
-                           "linked to an earlier one)");
-    }
-  }
-  return plan;
-}
-
-Slam2DStep MakeStep(const Problem2D& problem, const StepPlan& plan, size_t k) {
-  Slam2DStep step;
-  step.pose = plan.order[k];
-  step.first_pose = problem.poses[static_cast<size_t>(step.pose)].estimate;
-  for (int e : plan.edges[k]) {
-    const PoseEdge& edge = problem.edges[static_cast<size_t>(e)];
-    step.links.push_back({edge.from, edge.to, edge.measurement, edge.information});
-  }
-  for (int o : plan.observations[k]) {
-    const Observation& obs = problem.observations[static_cast<size_t>(o)];
-    step.observations.push_back({obs.point, obs.measurement, obs.information});
-  }
-  return step;
 }
 
 // The driver's estimates into the problem (theta wrapped), moved rigidly so that the gauge pose keeps the
@@ -89,14 +35,6 @@ void WriteBack(const Slam2DDriver& driver, int gauge, const SE2& gauge_input, Pr
 }
 
 }  // namespace
-
-std::vector<Slam2DStep> RobotSteps(const Problem2D& problem) {
-  const StepPlan plan = PlanSteps(problem);
-  std::vector<Slam2DStep> steps;
-  steps.reserve(plan.order.size());
-  for (size_t k = 0; k < plan.order.size(); ++k) steps.push_back(MakeStep(problem, plan, k));
-  return steps;
-}
 
 bool TreemapSolveOptions::IsValid(std::string* error) const {
   if (!driver.IsValid(error)) return false;
@@ -133,7 +71,7 @@ TreemapSummary SolveTreemap(const TreemapSolveOptions& options, Problem2D* probl
   if (!problem->fixed_points.empty() || gauges.size() != 1) {
     throw std::invalid_argument("SolveTreemap: treemap needs a gauge of one pose (the prior on the first)");
   }
-  const StepPlan plan = PlanSteps(*problem);
+  ProblemStepSource steps(*problem);
 
   TreemapSummary summary;
   summary.initial_chi2 = Chi2(*problem);
@@ -142,7 +80,7 @@ TreemapSummary SolveTreemap(const TreemapSolveOptions& options, Problem2D* probl
   Slam2DOptions driver_options = options.driver;
   switch (options.marginalize) {
     case TreemapSolveOptions::Marginalize::kAuto:
-      driver_options.marginalize_poses = !problem->points.empty() && plan.odometry_only;
+      driver_options.marginalize_poses = !problem->points.empty() && steps.odometry_only();
       break;
     case TreemapSolveOptions::Marginalize::kYes:
       driver_options.marginalize_poses = true;
@@ -152,15 +90,15 @@ TreemapSummary SolveTreemap(const TreemapSolveOptions& options, Problem2D* probl
       break;
   }
   summary.marginalize_poses = driver_options.marginalize_poses;
-  const int gauge = gauges.front() == plan.order.front() ? -1 : gauges.front();
+  const int gauge = gauges.front() == steps.first_pose() ? -1 : gauges.front();
   const SE2 gauge_input = problem->poses[static_cast<size_t>(gauges.front())].estimate;
 
   Slam2DDriver driver(driver_options);
-  for (size_t k = 0; k < plan.order.size(); ++k) {
-    const Slam2DStepRecord& record = driver.Step(MakeStep(*problem, plan, k));
+  for (Step step; steps.Next(&step);) {
+    const Slam2DStepRecord& record = driver.Step(step);
     if (options.step_observer) options.step_observer(driver, record);
   }
-  summary.steps = static_cast<int>(plan.order.size());
+  summary.steps = steps.size();
   const Clock::time_point t0 = Clock::now();
   driver.EstimateAll();
   summary.final_estimate_seconds = Seconds(t0, Clock::now());

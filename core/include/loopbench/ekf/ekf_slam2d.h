@@ -1,25 +1,11 @@
 #pragma once
 
-// The EKF baseline of the treemap papers' complexity table (treemap.md §3b/§3c: "EKF n^2"): 2-D landmark
-// SLAM with one Gaussian over the current pose and every landmark, state (x, y, theta, l1x, l1y, ...) and
+// The EKF baseline of the treemap papers' complexity table (docs/treemap.md §3c: "EKF n^2"; this
+// implementation: §3d): 2-D landmark SLAM with one Gaussian over the current pose and every landmark and
 // its full covariance. Old poses are marginalised by the prediction, so the state never holds them.
-//
-// Models and conventions are those of every other engine (model/residuals.h, treemap/linearize.h):
-//   odometry     z ~ X_{k-1}^-1 X_k with information Omega (g2o EDGE_SE2). Its error e = t2v(Z^-1 X_{k-1}^-1
-//                X_k) ~ N(0, Omega^-1) means X_k = X_{k-1} Z v2t(e), which is the process model here;
-//   observation  z ~ R^T (l - t) in the robot frame with information Omega (g2o EDGE_SE2_XY).
-// A landmark's first sighting augments the state with l = X * z (the measurement is used up there, not
-// also in an update); later sightings are Kalman updates. theta stays unwrapped in the state (the
-// observation model is periodic in it, so no wrap is needed).
-//
-// Structure: the nonlinear steps (Predict, Observe) only linearise and call the linear-Gaussian primitives
-// (PredictPose, AugmentLandmark, Update), which are public so that a linear-Gaussian special case can be
-// checked against a batch least-squares solve (tests/ekf_test.cc).
-//
-// Cost: Predict and AugmentLandmark are O(n) in the state size n; Update with q observations is
-// O(q n^2 + q^2 n + q^3) (one pass over the covariance per step when the step's observations share one
-// joint update). Memory: 8 n^2 bytes of covariance (Summary::covariance_bytes); the storage grows by
-// growth_factor in capacity so that augmentation is amortised O(n) (Summary::allocated_bytes).
+// Models and conventions are those of every other engine (model/residuals.h); they, the cost and the
+// memory are stated at EkfSlam2D below. The nonlinear steps (Predict, Observe) only linearise and call the
+// public linear-Gaussian primitives, which tests/ekf_test.cc checks against batch least squares.
 
 #include <Eigen/Core>
 #include <cstddef>
@@ -29,6 +15,7 @@
 #include <vector>
 
 #include "loopbench/geometry/se2.h"
+#include "loopbench/model/step.h"
 
 namespace loopbench {
 
@@ -45,13 +32,6 @@ struct EkfOptions {
   bool joint_update = true;
 
   bool IsValid(std::string* error) const;
-};
-
-// A landmark observation from the current pose: z ~ R^T (l - t).
-struct EkfObservation {
-  int landmark = 0;  // any non-negative id
-  Vector2 measurement = Vector2::Zero();
-  Matrix2 information = Matrix2::Identity();
 };
 
 // One block of a linear-Gaussian measurement: z = H_r x_r + H_l l + v, v ~ N(0, covariance), given as
@@ -77,6 +57,14 @@ struct EkfSummary {
   std::size_t peak_allocated_bytes = 0;  // during a reallocation both old and new storage are held
 };
 
+// State (x, y, theta, l1x, l1y, ...) and its full covariance; theta stays unwrapped (the observation model
+// is periodic in it). Odometry z ~ X_{k-1}^-1 X_k with information Omega (g2o EDGE_SE2): its error
+// e = t2v(Z^-1 X_{k-1}^-1 X_k) ~ N(0, Omega^-1) gives the process model X_k = X_{k-1} Z v2t(e). Observation
+// z ~ R^T (l - t) in the robot frame (g2o EDGE_SE2_XY). A first sighting augments the state with l = X z
+// (the measurement is used up there, not also in an update); later sightings are Kalman updates.
+// Cost: Predict and AugmentLandmark O(n) in the state size n; Update with q observations
+// O(q n^2 + q^2 n + q^3). Memory: 8 n^2 bytes of covariance, capacity grown by growth_factor so that
+// augmentation is amortised O(n) (EkfSummary::allocated_bytes).
 class EkfSlam2D {
  public:
   // Throws std::invalid_argument when !options.IsValid().
@@ -87,7 +75,13 @@ class EkfSlam2D {
   // Observations from the current pose: landmarks known before the call are updated (jointly, see
   // EkfOptions::joint_update), new ones are then added from their measurement. Throws
   // std::invalid_argument on a negative landmark id or a non-positive-definite information.
-  void Observe(const std::vector<EkfObservation>& observations);
+  // Observation::point is the landmark id (any non-negative number); Observation::pose is not used.
+  void Observe(const std::vector<Observation>& observations);
+  // One robot step (model/step.h): Predict along its link from the previous pose, then Observe. The EKF
+  // holds only the current pose, so every step but the first must have exactly one link, written from the
+  // previous step's pose to the new one (odometry); the first step has none (the pose the constructor
+  // took). Throws std::invalid_argument otherwise.
+  void Apply(const Step& step);
 
   // Linear-Gaussian primitives. The pose becomes `mean` with J_new_old = F and added noise covariance Q:
   // P_rr <- F P_rr F^T + Q, P_r* <- F P_r*.
@@ -123,6 +117,7 @@ class EkfSlam2D {
   std::vector<int> slot_;  // landmark id -> state index of its x, -1
   std::vector<int> ids_;
   EkfSummary summary_;
+  int pose_id_ = -1;  // the step source's id of the current pose (Apply), -1 before the first step
 };
 
 // The process and inverse-observation models with their Jacobians, as the filter uses them.

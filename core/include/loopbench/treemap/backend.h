@@ -1,31 +1,12 @@
 #pragma once
 
-// The generic treemap backend (Frese 2006; docs/treemap.md §1.2-§1.7): incremental linear least squares on a
-// binary tree whose leaves hold whitened linearised measurements.
-//
-// * A leaf is a dense row block [A | b] over scalar variable ids (cost ||A x - b||^2); each leaf counts
-//   once for every variable it lists (the per-variable reference count, docs/treemap.md §1.2).
-// * A variable is eliminated at the lowest node whose subtree holds every leaf that uses it (§1.3). The
-//   root eliminates everything that is left and passes nothing.
-// * Update() is the lazy upward pass (§1.4): every dirty node stacks its children's passed rows (a leaf
-//   its own rows), orders the columns eliminated-here (first appearance, child 0 then child 1) then passed
-//   (sorted id), runs an unpivoted Householder QR, keeps the conditional rows [R_ee R_ep | d_e] and passes
-//   [R_pp | d_p] up. R is kept trapezoidal: min(rows, columns + 1) rows, the last holding the residual.
-// * Estimate() is the downward pass (§1.5): back-substitution from the root, over every node, or only
-//   over the paths from the elimination nodes of chosen variables to the root.
-// * Dirty flags (§1.6): changing a leaf invalidates its path to the root and, for every variable it gains
-//   or loses, the paths from the variable's old and new elimination nodes (a variable losing a user may
-//   be eliminated lower down, off the leaf's path). Bookkeeping (which node eliminates what) is refreshed
-//   after every change and costs no floating point; QRs run only in Update().
-//
-// * Optimize() is the hierarchical tree partitioning optimiser (§1.8): Kernighan-Lin runs of subtree moves
-//   that lower the worst leaf-to-root path cost under a cubic QR-time model (TreemapCostModel).
-// * JoinSubtree() collapses integrable leaves into one fixed leaf and drops for good the marginalisable
-//   variables nobody else uses (§1.9); SparsifyOut() gives every leaf of a variable its own private copy
-//   and drops the copies (§1.10). The optimiser offers the variables eliminated at nodes it has finished
-//   with to Options::sparsification, the driver's hook.
-//
-// Differences from the original: everything is double (no packed float R, §4) and leaves are removable.
+// The generic treemap backend (Frese 2006): incremental linear least squares on a binary tree whose leaves
+// hold whitened linearised measurements [A | b] over scalar variable ids (docs/treemap.md §1.1-§1.2).
+// Bookkeeping (where each variable is eliminated, what a change invalidates; §1.3, §1.6) is refreshed after
+// every change and costs no floating point; QRs run only in Update(), the upward pass (§1.4). Estimate() is
+// the downward pass, full or selective (§1.5); Optimize() the tree partitioning optimiser (§1.7, §1.8);
+// JoinSubtree() and SparsifyOut() the approximations (§1.9, §1.10), the latter offered to the driver through
+// Options::sparsification. Unlike the original: everything double (§4), and leaves are removable.
 
 #include <Eigen/Core>
 #include <cstddef>

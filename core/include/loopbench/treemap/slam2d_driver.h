@@ -1,27 +1,13 @@
 #pragma once
 
-// The 2-D SLAM driver on top of the treemap backend (treemap.md §1.11, §1.12, §2): it owns the SLAM
+// The 2-D SLAM driver on top of the treemap backend (docs/treemap.md §1.11, §1.12, §2): it owns the SLAM
 // meaning (poses, landmarks, measurements, linearisation points, which variables may be dropped) and feeds
-// the backend one leaf per robot step.
-//
-// One class covers both drivers of the original:
-//   * TmSlamDriver2DL (landmarks with 3-DOF odometry): steps whose only link is the odometry from the
-//     previous pose, plus the landmark observations from the new pose; marginalize_poses and sparsify on.
-//   * TmSlamDriver2DP (pose graph): steps with the odometry and the loop closures to earlier poses, no
-//     observations; marginalize_poses off so that every pose keeps an estimate. Unlike 2DP (one plain leaf
-//     per link, never relinearised) the step's links share one leaf and take part in the window.
-// Differences from the original, on purpose: the errors are g2o's (treemap/linearize.h), so the objective is
-// the one every engine minimises; the first pose's prior sits in the first step's leaf together with that
-// step's observations (2DL puts it in a leaf of its own); relinearisation runs every step (the original's
-// batch loop never relinearised, §1.11).
-//
-// Per step: variables of a new pose (3 scalar ids) and new landmarks (2) are allocated; the new pose is
-// linearised at (estimate of an earlier pose) * link (the previous pose's link when there is one), a new
-// landmark at pose * measurement (so its Jacobian uses the measured relative position, §4), everything else
-// at its current estimate. The newest `window` leaves are not integrable and are relinearised at the current
-// estimate every step; a leaf leaving the window becomes integrable and keeps its linearisation (a join may
-// then fold it in for good). Then Update() and a selective estimate (the current level and the window's
-// variables).
+// the backend one leaf per robot step. One class covers the original's TmSlamDriver2DL (landmarks with
+// odometry: marginalize_poses and sparsify on) and TmSlamDriver2DP (pose graphs: marginalize_poses off,
+// the step's links in one leaf that takes part in the window) (§1.12). Differences from the original, on
+// purpose: g2o's errors (treemap/linearize.h), the first pose's prior in the first step's leaf (§4), and
+// relinearisation of the newest `window` leaves every step (§1.11). Per step: new variables, first
+// linearisation (§1.11), Update() and a selective estimate of the current level and the window (§1.5).
 
 #include <cstddef>
 #include <cstdint>
@@ -32,34 +18,10 @@
 #include <vector>
 
 #include "loopbench/geometry/se2.h"
+#include "loopbench/model/step.h"
 #include "loopbench/treemap/backend.h"
 
 namespace loopbench {
-
-// A relative-pose measurement z ~ X_from^-1 X_to (g2o's convention, model/problem2d.h). In a step, one end
-// is the new pose and the other an earlier one.
-struct Slam2DLink {
-  int from = 0;
-  int to = 0;
-  SE2 measurement;
-  Matrix3 information = Matrix3::Identity();
-};
-
-// A landmark observed from the step's pose: z ~ R^T (l - t) (Cartesian, in the robot frame).
-struct Slam2DObservation {
-  int landmark = 0;
-  Vector2 measurement = Vector2::Zero();
-  Matrix2 information = Matrix2::Identity();
-};
-
-struct Slam2DStep {
-  int pose = 0;  // a new pose id
-  // First step only: where the first pose is (the mean of its prior, which fixes the gauge).
-  SE2 first_pose;
-  std::vector<Slam2DLink> links;                // to earlier poses; empty on the first step only
-  std::vector<Slam2DObservation> observations;  // from `pose`
-  int level = 0;  // the story (treemap.md §2 "levels"); new variables of this step get it
-};
 
 struct Slam2DOptions {
   // The backend's options. The driver calls Optimize() itself (see `optimize`) and installs its own
@@ -136,7 +98,7 @@ class Slam2DDriver {
   // Adds one robot step (one leaf) and updates the estimate. Throws std::invalid_argument when the pose is
   // not new, a link does not join it to a known pose that is still represented, an observation's landmark
   // id is negative, or (first step) links are given / (later steps) none are.
-  const Slam2DStepRecord& Step(const Slam2DStep& step);
+  const Slam2DStepRecord& Step(const loopbench::Step& step);
 
   // Full estimate of every variable still represented (the "full estimate" of §3b). Returns the count.
   int EstimateAll();
@@ -179,11 +141,11 @@ class Slam2DDriver {
     int pose = 0;
     bool has_prior = false;
     SE2 prior_mean;
-    std::vector<Slam2DLink> links;
-    std::vector<Slam2DObservation> observations;
+    std::vector<PoseEdge> links;
+    std::vector<Observation> observations;
   };
 
-  void CheckStep(const Slam2DStep& step) const;
+  void CheckStep(const loopbench::Step& step) const;
   int NewVariables(int count, int owner, int level);
   SE2 PoseAt(int pose) const;  // current stored estimate
   Vector2 LandmarkAt(int landmark) const;

@@ -67,11 +67,6 @@ struct TreemapSummary {
   std::string BriefReport() const;
 };
 
-// The problem cut into the robot's steps, as SolveTreemap() feeds them (see the top of this file): step k is
-// the pose of rank k in id order, with driver ids = problem indices. Throws InputError (file, the pose's
-// line) when some pose after the first has no edge to an earlier pose in id order.
-std::vector<Slam2DStep> RobotSteps(const Problem2D& problem);
-
 // Throws InputError (file, the pose's line) when some pose after the first has no edge to an earlier pose in
 // id order, std::invalid_argument when options are invalid, the problem has no poses, or its gauge is not a
 // single pose (fixed points or several fixed poses). A single fixed pose other than the first is honoured by

@@ -1,38 +1,10 @@
 #pragma once
 
-// The million-landmark loop of Frese & Schröder (IROS 2006; ../shared/docs/treemap.md §3b): towers of
-// identical stories joined by elevators, the robot driving through them step by step. Mapping stays 2-D:
-// every story of a tower lies on the same plane coordinates and is told apart only by its level.
-//
-// Story (procedural, standing in for the Bremen MZH level-3 floor plan; million_plan.cc): 85 m x 92 m, a
-// 2 m corridor ring between an outer and an inner band of 136 rooms (about 4 m x 6 m, one door each),
-// an elevator opening onto the ring's east and west legs, an entrance passage through the south band.
-// Landmarks stand 0.15 m off the rooms' side walls (and a few corridor walls) every 0.5-0.7 m, spacing
-// drawn from the seed: 2,617 per story, the same positions on every story and in every tower. The path
-// follows the ring counter-clockwise and drives a rectangle 0.9 m inside every room it passes, rounded
-// corners of 0.5 m, one step per step_length of arc: one loop is 8,448 steps, 2,306 m, 4.0 observations
-// per step, and it sees 2,604 of the 2,617 landmarks (the original: 8,398 steps, 2,305 m, 3.9, 2,568 of
-// 2,582). Towers stand every 100 m in x; on the ground floor (story 0) their passages open onto a corridor
-// that joins them, so that the final return to the start closes the big loops. Corridor landmarks belong to
-// the ground floor of the tower whose 100 m share of x holds them.
-//
-// Schedule (the original's 880 ELEVATETO transitions): per tower, up 0 -> 99, each story visit driving
-// from one elevator to the other (half of the story's loop), counter-clockwise; down 99 -> 90 -> 80 ->
-// ... -> 0, still counter-clockwise; up again 0 -> 99 driving the half of each story that the first
-// climb did not (the robot turns on the spot once, at the start of this climb, and then drives
-// clockwise); then 99 -> 1 -> 0; along the ground floor to the next tower; after the last tower back to
-// the start (the east elevator of tower 0's ground floor, facing north). With fewer stories the down
-// sweep visits the multiples of 10 below the top story and the final descent the stories 1 and 0 that
-// exist. 212 visits per tower with 100 stories.
-// An elevator ride is one step of pure vertical motion: zero planar motion, a new level. Its odometry is
-// the identity measured with a fixed small covariance (elevator_sigma_xy, elevator_sigma_theta; the
-// treemap.md §2 formula is singular for a zero step) and noise drawn from that covariance.
-// Turning on the spot is one step per at most 45 degrees, with the §2 covariance of the pure rotation.
-//
-// Sensor and noise (run F): every landmark within sensor_range and +-sensor_fov/2 of the heading with a
-// wall-free line of sight, range-bearing noise (sigma_bearing, sigma_range_fraction * range) turned into
-// a Cartesian covariance through the polar Jacobian; odometry noise as BuildingOptions (treemap.md §2).
-//
+// The million-landmark loop of Frese & Schröder (IROS 2006; docs/treemap.md §3b): towers of identical
+// stories joined by elevators, the robot driving through them step by step. Mapping stays 2-D: every story
+// of a tower lies on the same plane coordinates and is told apart only by its level.
+// Story plan, schedule, elevator rides and run F's noise: docs/worlds.md §million and §million: generator
+// details (the story template is million_plan.cc).
 // Streamed: Next() produces one step at a time; no step's observations are kept once it is returned.
 // Deterministic: same options, same steps, bit for bit.
 
@@ -43,6 +15,7 @@
 #include <vector>
 
 #include "loopbench/geometry/se2.h"
+#include "loopbench/model/step.h"
 
 namespace loopbench {
 
@@ -67,24 +40,20 @@ struct MillionOptions {
   nlohmann::json ToJson() const;
 };
 
-struct MillionObservation {
-  int landmark = 0;                       // global id, in order of first sighting
-  Vector2 measurement = Vector2::Zero();  // in the robot frame
-  Matrix2 information = Matrix2::Identity();
-};
-
-struct MillionStep {
-  int pose = 0;   // 0, 1, 2, ...
+// One step of the tour (model/step.h: pose, level, the odometry link from pose - 1, the observations, landmark
+// ids in order of first sighting) and what only a simulation knows.
+struct MillionStep : Step {
   int tower = 0;  // which tower the robot is in
-  int story = 0;  // story within the tower
-  int level = 0;  // tower * stories + story: the level for selective estimates
+  int story = 0;  // story within the tower; level = tower * stories + story
   SE2 true_pose;
-  // From pose - 1 to pose, g2o convention (z ~ X_{pose-1}^-1 X_pose); identity on step 0.
-  SE2 odometry;
-  Matrix3 odometry_information = Matrix3::Identity();
-  std::vector<MillionObservation> observations;  // from `pose`
   bool elevator = false;  // this step rode an elevator (level changed, no planar motion)
   bool waypoint = false;  // end of a story visit or of the ground-floor transfer: a snapshot point
+
+  // The odometry from pose - 1 (g2o convention); the identity with unit information on step 0.
+  SE2 odometry() const { return links.empty() ? SE2() : links.front().measurement; }
+  Matrix3 odometry_information() const {
+    return links.empty() ? Matrix3::Identity() : links.front().information;
+  }
 };
 
 struct MillionStats {
@@ -101,16 +70,17 @@ struct MillionStats {
   nlohmann::json ToJson() const;
 };
 
-class MillionWorld {
+class MillionWorld : public StepSource {
  public:
   // Throws std::invalid_argument when !options.IsValid().
   explicit MillionWorld(const MillionOptions& options);
-  ~MillionWorld();
+  ~MillionWorld() override;
   MillionWorld(MillionWorld&&) noexcept;
   MillionWorld& operator=(MillionWorld&&) noexcept;
 
   // The next step, or false when the tour is over.
   bool Next(MillionStep* step);
+  bool Next(Step* step) override;  // the same, without the simulation's extras
 
   const MillionStats& stats() const;
   // How many steps Next() will return in all (known in advance: the path does not depend on the noise).
@@ -131,7 +101,7 @@ class MillionWorld {
   std::unique_ptr<Impl> impl_;
 };
 
-// The original run's numbers (treemap.md §3b), for reports.
+// The original run's numbers (docs/treemap.md §3b), for reports.
 nlohmann::json FreseMillionReferenceStats();
 
 }  // namespace loopbench

@@ -1,0 +1,225 @@
+#include "loopbench/engine/registry.h"
+
+#include <chrono>
+#include <cstdio>
+#include <stdexcept>
+
+#include "loopbench/model/chi2.h"
+#include "loopbench/model/step.h"
+#include "loopbench/sgd/lumped.h"
+
+namespace loopbench {
+namespace {
+
+using nlohmann::json;
+
+const std::vector<std::string> kIterativeOptions = {"--init",  "--iterations", "--seconds", "--relative-decrease",
+                                                    "--trace", "--frames",     "--every",   "--polish"};
+
+std::vector<std::string> With(std::vector<std::string> base, std::initializer_list<const char*> more) {
+  for (const char* m : more) base.push_back(m);
+  return base;
+}
+
+EngineSummary Summary(const std::string& engine, int iterations, double seconds, double initial_chi2,
+                      double final_chi2, bool converged, json details, json options) {
+  EngineSummary out;
+  out.engine = engine;
+  out.iterations = iterations;
+  out.seconds = seconds;
+  out.initial_chi2 = initial_chi2;
+  out.final_chi2 = final_chi2;
+  out.converged = converged;
+  out.details = std::move(details);
+  out.options = std::move(options);
+  return out;
+}
+
+EngineSummary FromIterative(const IterativeSummary& s, json options) {
+  json details = ToJson(s);
+  details.erase("trace");
+  EngineSummary out = Summary(s.engine, s.iterations, s.seconds, s.initial_chi2, s.final_chi2, s.converged,
+                              std::move(details), std::move(options));
+  out.stop_reason = s.stop_reason;
+  out.trace = s.trace;
+  return out;
+}
+
+EngineSummary RunCeres(const GroundTruthOptions& o, Problem2D* problem) {
+  const GroundTruthSummary s = SolveGroundTruth(o, problem);
+  const GroundTruthRun& best = s.best();
+  return Summary("ceres", best.iterations, s.seconds, best.initial_chi2, best.final_chi2, best.converged,
+                 ToJson(s), ToJson(o));
+}
+
+IterativeSummary RunPoseGraphEngine(const std::string& name, const EngineOptions& o, Problem2D* problem,
+                                    json* options) {
+  if (name == "sgd") {
+    *options = {{"stopping", ToJson(o.sgd.stopping)},
+                {"order", o.sgd.order == SgdOptions::Order::kShuffled ? "shuffled" : "file"},
+                {"seed", o.sgd.seed}};
+    return SolveSgd(o.sgd, problem);
+  }
+  if (name == "gauss-seidel") {
+    *options = {{"stopping", ToJson(o.gauss_seidel.stopping)}};
+    return SolveGaussSeidel(o.gauss_seidel, problem);
+  }
+  *options = {{"stopping", ToJson(o.mlr.stopping)},
+              {"pre_smoothing_sweeps", o.mlr.pre_smoothing_sweeps},
+              {"post_smoothing_sweeps", o.mlr.post_smoothing_sweeps},
+              {"coarsest_size", o.mlr.coarsest_size}};
+  return SolveMlr(o.mlr, problem);
+}
+
+// SGD on a landmark problem: the poses of the lumped pose graph, then the points (registry.h).
+EngineSummary RunIterative(const std::string& name, const EngineOptions& o, Problem2D* problem) {
+  json options;
+  if (problem->points.empty()) return FromIterative(RunPoseGraphEngine(name, o, problem, &options), options);
+  const double initial_chi2 = Chi2(*problem);
+  LumpedGraph lumped = LumpLandmarks(*problem);
+  IterativeSummary s = RunPoseGraphEngine(name, o, &lumped.pose_graph, &options);
+  for (size_t i = 0; i < problem->poses.size(); ++i)
+    problem->poses[i].estimate = lumped.pose_graph.poses[i].estimate;
+  RecomputePoints(problem);
+  const json lumped_json = {
+      {"lumped_edges", lumped.lumped_edges},
+      {"skipped_pairs", lumped.skipped_pairs},
+      {"initial_chi2", s.initial_chi2},
+      {"final_chi2", s.final_chi2},
+      {"rule", "each observer linked to the previous observer of the landmark; pairs sharing >= 2 landmarks"}};
+  s.initial_chi2 = initial_chi2;
+  s.final_chi2 = Chi2(*problem);
+  EngineSummary out = FromIterative(s, options);
+  out.details["lumped"] = lumped_json;
+  out.details["trace_chi2_of"] = "the lumped pose graph";
+  return out;
+}
+
+EngineSummary RunTreemap(const TreemapSolveOptions& o, Problem2D* problem) {
+  const TreemapSummary s = SolveTreemap(o, problem);
+  EngineSummary out = Summary("treemap", s.steps, s.seconds, s.initial_chi2, s.final_chi2, s.converged,
+                              ToJson(s), ToJson(o));
+  out.step_trace = std::move(out.details["trace"]);
+  out.details.erase("trace");
+  return out;
+}
+
+// The EKF over the problem's steps (registry.h): the gauge is the first pose, known exactly.
+EngineSummary RunEkf(const EkfOptions& o, Problem2D* problem) {
+  ProblemStepSource steps(*problem);
+  if (!steps.odometry_only()) {
+    throw std::invalid_argument("engine 'ekf' takes landmark problems with odometry only (no loop closures)");
+  }
+  const std::vector<int> gauge = problem->GaugePoses();
+  if (!problem->fixed_points.empty() || gauge.size() != 1 || gauge.front() != steps.first_pose()) {
+    throw std::invalid_argument("engine 'ekf' needs the lowest-id pose as the only fixed vertex");
+  }
+  EngineSummary out;
+  out.engine = "ekf";
+  out.initial_chi2 = Chi2(*problem);
+  EkfSlam2D ekf(o, problem->poses[static_cast<size_t>(steps.first_pose())].estimate);
+  double seconds = 0;
+  for (Step step; steps.Next(&step);) {
+    const auto t0 = std::chrono::steady_clock::now();
+    ekf.Apply(step);
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    problem->poses[static_cast<size_t>(step.pose)].estimate = ekf.pose();
+    ++out.iterations;
+  }
+  for (int id : ekf.landmark_ids()) problem->points[static_cast<size_t>(id)].estimate = ekf.Landmark(id);
+  out.seconds = seconds;
+  out.final_chi2 = Chi2(*problem);
+  out.details = ToJson(ekf.summary());
+  out.details["poses"] = "filtered: each pose as estimated right after its own step";
+  out.options = ToJson(o);
+  return out;
+}
+
+void CheckTakes(const EngineInfo& info, const Problem2D& problem) {
+  const std::string where = "engine '" + info.name + "': " + problem.source;
+  if (!info.landmarks && !problem.points.empty()) throw std::invalid_argument(where + " has landmarks");
+  if (!info.pose_graphs && problem.points.empty()) {
+    throw std::invalid_argument(where + " has no landmarks (this engine solves landmark problems)");
+  }
+  if (info.single_pose_gauge && (problem.GaugePoses().size() != 1 || !problem.fixed_points.empty())) {
+    throw std::invalid_argument(where + " fixes several vertices; this engine needs a gauge of one pose");
+  }
+}
+
+}  // namespace
+
+void EngineOptions::SetStopping(const StoppingRule& rule) {
+  sgd.stopping = rule;
+  gauss_seidel.stopping = rule;
+  mlr.stopping = rule;
+}
+
+std::string EngineSummary::BriefReport() const {
+  char line[256];
+  std::snprintf(line, sizeof(line), "%s: chi2 %.10g -> %.10g in %d iterations, %.3f s%s", engine.c_str(),
+                initial_chi2, final_chi2, iterations, seconds, converged ? " (converged)" : "");
+  return line;
+}
+
+const std::vector<EngineInfo>& Engines() {
+  static const std::vector<EngineInfo> engines = {
+      {"ceres", "Levenberg-Marquardt (Ceres, sparse Cholesky): the ground truth",
+       {"--init", "--max-iterations", "--threads"}},
+      {"sgd", "Olson's stochastic gradient descent (landmarks lumped into pose-pose constraints)",
+       With(kIterativeOptions, {"--order", "--seed"}), true, true, true},
+      {"gauss-seidel", "Gauss-Seidel relaxation of the linearised system", kIterativeOptions, true, false},
+      {"mlr", "multi-level relaxation (Frese, Larsson, Duckett)", kIterativeOptions, true, false},
+      {"treemap", "treemap (Frese 2006), fed the poses in id order as a robot would",
+       {"--window", "--sparsify", "--relinearize", "--marginalize-poses", "--trace", "--frames", "--every",
+        "--truth", "--plan", "--polish"},
+       true, true, true, true},
+      {"ekf", "extended Kalman filter over the current pose and every landmark (odometry only)",
+       {"--polish"}, false, true, true, true},
+  };
+  return engines;
+}
+
+const EngineInfo* FindEngine(const std::string& name) {
+  for (const EngineInfo& e : Engines())
+    if (e.name == name) return &e;
+  return nullptr;
+}
+
+std::string EngineNames() {
+  std::string names;
+  for (const EngineInfo& e : Engines()) names += (names.empty() ? "" : "|") + e.name;
+  return names;
+}
+
+EngineSummary RunEngine(const std::string& name, const EngineOptions& options, Problem2D* problem) {
+  const EngineInfo* info = FindEngine(name);
+  if (!info) throw std::invalid_argument("unknown engine '" + name + "' (" + EngineNames() + ")");
+  CheckTakes(*info, *problem);
+  if (name == "ceres") return RunCeres(options.ceres, problem);
+  if (name == "treemap") return RunTreemap(options.treemap, problem);
+  if (name == "ekf") return RunEkf(options.ekf, problem);
+  return RunIterative(name, options, problem);
+}
+
+json ToJson(const EngineSummary& s, bool with_trace) {
+  json out = {{"engine", s.engine},
+              {"initial_chi2", s.initial_chi2},
+              {"final_chi2", s.final_chi2},
+              {"iterations", s.iterations},
+              {"seconds", s.seconds},
+              {"converged", s.converged},
+              {"stop_reason", s.stop_reason.empty() ? json(nullptr) : json(s.stop_reason)},
+              {"summary", s.details},
+              {"options", s.options}};
+  if (with_trace && !s.step_trace.is_null()) {
+    out["trace"] = s.step_trace;
+  } else if (with_trace) {
+    json trace = json::array();
+    for (const TracePoint& t : s.trace)
+      trace.push_back({{"iteration", t.iteration}, {"seconds", t.seconds}, {"chi2", t.chi2}});
+    out["trace"] = trace;
+  }
+  return out;
+}
+
+}  // namespace loopbench
