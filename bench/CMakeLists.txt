@@ -23,7 +23,7 @@ target_link_libraries(perf_suite PRIVATE perf_suite_common)
 loopbench_warnings(perf_suite)
 
 # The gate's self-test variant (scripts/bench.sh selftest): the same suite with LOOPBENCH_PERF_SLOWDOWN,
-# which does BM_Sgd's timed work twice (bench/perf_iterative.cc) and records test_slowdown=ON in the
+# which does BM_Sgd's timed work three times (bench/perf_iterative.cc) and records test_slowdown=ON in the
 # context. Test-only: never recorded as a baseline.
 add_executable(perf_suite_slow perf_main.cc perf_iterative.cc)
 target_link_libraries(perf_suite_slow PRIVATE perf_suite_common)

@@ -18,10 +18,10 @@ namespace {
 // 4.4e6, 2900 x the constraints), so that a change in how fast an engine converges moves the counter.
 constexpr double kThresholdFactor = 25.0;  // x the number of constraints
 
-// perf_suite_slow (bench/CMakeLists.txt) does BM_Sgd's timed work twice per iteration: a planted slowdown
-// of about +100 % for the gate's self-test (scripts/bench.sh selftest). Counters are unchanged.
+// perf_suite_slow (bench/CMakeLists.txt) does BM_Sgd's timed work three times per iteration: a planted
+// slowdown of about x3 for the gate's self-test (scripts/bench.sh selftest). Counters are unchanged.
 #ifdef LOOPBENCH_PERF_SLOWDOWN
-constexpr int kSgdTimedRuns = 2;
+constexpr int kSgdTimedRuns = 3;
 #else
 constexpr int kSgdTimedRuns = 1;
 #endif

@@ -22,7 +22,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-usage() { sed -n '2,23p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; }
 command=${1:-}
 [ $# -gt 0 ] && shift
 mode=quick
@@ -137,14 +137,17 @@ expect() {  # expect STATUS PATTERN LOG -- command...: the command exits STATUS 
 }
 
 selftest() {
-  local baseline slow=$build_dir/bench/perf_suite_slow failed=0 start=$SECONDS
-  baseline=$(stored_baseline)
+  # The counters' reference is this binary's own run, not results/bench/: the self-test checks the gate,
+  # whether or not the stored baseline is up to date (that is the gate's own job).
+  local baseline=$out/reference.json slow=$build_dir/bench/perf_suite_slow failed=0 start=$SECONDS
+  "$bin" --benchmark_repetitions=1 --benchmark_min_time=0.01 --benchmark_out="$baseline" \
+    --benchmark_out_format=json --benchmark_context=$context >/dev/null
   local gate=("${compare_py[@]}" "$baseline" --rounds "$rounds" --repetitions "$reps" --min-time "$min_time"
     --context "$context")
   echo "== (1) unchanged code: perf_suite against itself, interleaved" >&2
   expect 0 "bench_compare: PASS" "$out/unchanged.txt" -- "${gate[@]}" --head "$bin" --base "$bin" \
     --out "$out/unchanged" || failed=1
-  echo "== (2) planted slowdown: perf_suite_slow (BM_Sgd's work twice) against perf_suite" >&2
+  echo "== (2) planted slowdown: perf_suite_slow (BM_Sgd's work three times) against perf_suite" >&2
   expect 1 "FAIL  BM_Sgd/iterations:50 cpu_time: .*confirmed by rerun" "$out/slowdown.txt" -- "${gate[@]}" \
     --head "$slow" --base "$bin" --filter 'BM_Sgd/iterations:50|BM_GaussSeidel/sweeps:50' \
     --out "$out/slowdown" || failed=1

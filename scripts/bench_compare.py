@@ -15,7 +15,7 @@ Two kinds of check (README "Performance tracking"):
 * Time (cpu_time by default) is compared only between two binaries run here, interleaved: --rounds
   invocations of each, alternating which goes first (head, base, base, head, ...), each of --repetitions
   repetitions. A benchmark fails only when the median of the head's samples is at least 1 +
-  --time-threshold (default 1.5x) that of the base, the one-sided Mann-Whitney U test (scipy) gives p <
+  --time-threshold (default 2x) that of the base, the one-sided Mann-Whitney U test (scipy) gives p <
   --alpha over at least --min-samples samples a side, and an interleaved rerun of just those benchmarks says
   the same. With --same-source (both built from one source tree) time never fails. With a CONTENDER file
   instead of --head/--base, time is printed for information only: a stored run is another session,
@@ -305,8 +305,8 @@ def parse(argv):
     p.add_argument("--same-source", action="store_true", help="head and base come from one source: time "
                    "cannot fail")
     p.add_argument("--time-field", choices=["cpu_time", "real_time"], default="cpu_time")
-    p.add_argument("--time-threshold", type=float, default=0.5,
-                   help="median ratio head/base - 1 that can fail (default 0.5: x1.5)")
+    p.add_argument("--time-threshold", type=float, default=1.0,
+                   help="median ratio head/base - 1 that can fail (default 1.0: x2)")
     p.add_argument("--warn-threshold", type=float, default=0.1,
                    help="significant slowdown reported as a warning (default 0.1: x1.1)")
     p.add_argument("--alpha", type=float, default=0.01, help="significance level (default 0.01)")

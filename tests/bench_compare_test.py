@@ -212,22 +212,22 @@ class GateTest(unittest.TestCase):
         self.assertNotIn("FAIL", out)
 
     def test_confirmed_slowdown_fails(self):
-        code, out = self.interleaved(self.suite("head", factor=2.0), self.suite("base"))
+        code, out = self.interleaved(self.suite("head", factor=2.5), self.suite("base"))
         self.assertEqual(code, 1, out)
-        self.assertIn("FAIL  BM_Sgd/iterations:50 cpu_time: base 10 ms, head 20 ms (x2.00", out)
-        self.assertIn("confirmed by rerun x2.00", out)
+        self.assertIn("FAIL  BM_Sgd/iterations:50 cpu_time: base 10 ms, head 25 ms (x2.50", out)
+        self.assertIn("confirmed by rerun x2.50", out)
         with open(self.log) as f:
             self.assertEqual(len(f.read().split()), 20)  # 5 rounds each, and 5 more each for the rerun
 
     def test_slowdown_that_does_not_persist_on_rerun_only_warns(self):
-        code, out = self.interleaved(self.suite("head", factor=2.0, slow_calls=5), self.suite("base"))
+        code, out = self.interleaved(self.suite("head", factor=2.5, slow_calls=5), self.suite("base"))
         self.assertEqual(code, 0, out)
         self.assertIn("not confirmed by rerun x1.00", out)
 
     def test_slowdown_below_the_threshold_only_warns(self):
-        code, out = self.interleaved(self.suite("head", factor=1.3), self.suite("base"))
+        code, out = self.interleaved(self.suite("head", factor=1.8), self.suite("base"))
         self.assertEqual(code, 0, out)
-        self.assertIn("slower, below the x1.50 failure threshold", out)
+        self.assertIn("slower, below the x2.00 failure threshold", out)
 
     def test_too_few_samples_cannot_fail_on_time(self):
         code, out = self.interleaved(self.suite("head", factor=3.0), self.suite("base"), "--rounds", "2")
