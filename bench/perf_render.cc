@@ -19,6 +19,7 @@ void BM_RenderMap(benchmark::State& state) {
   const MapScene scene = MapSceneFromProblem(Manhattan1000());
   DrawMapOptions options;
   options.width = options.height = static_cast<int>(state.range(0));
+  options.text = false;  // the back-end's work only; the counters stay comparable with earlier records
   if (!HaveRenderer()) {
     state.SkipWithError("built without OSMesa (-DLOOPBENCH_WITH_OSMESA=OFF)");
     return;

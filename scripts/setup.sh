@@ -10,7 +10,7 @@ packages=(
   libbenchmark-dev libbenchmark-tools python3-scipy
   libgtest-dev libgmock-dev
   nlohmann-json3-dev libcli11-dev
-  libosmesa6-dev libpng-dev libssl-dev
+  libosmesa6-dev libpng-dev libssl-dev libfreetype-dev fonts-dejavu-core
   python3-matplotlib
   ffmpeg ccache
 )

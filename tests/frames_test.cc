@@ -98,6 +98,7 @@ TEST(DrawMap, FixedContentBoundsOverrideTheScenesOwn) {
   o.width = o.height = 200;
   o.margin_px = 0;
   o.scale_bar = false;
+  o.text = false;
   o.content = Bounds{0, 0, 10, 10};
   const std::unique_ptr<Renderer> renderer = MakeRenderer();
   const Image image = DrawMap(scene, *renderer, o);

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <sstream>
 
 #include "loopbench/model/input_error.h"
@@ -21,6 +22,7 @@
 #include "loopbench/plots/png.h"
 #include "loopbench/plots/renderer.h"
 #include "loopbench/plots/scene.h"
+#include "loopbench/plots/text.h"
 #include "png_read_back.h"
 
 namespace loopbench {
@@ -72,6 +74,7 @@ DrawMapOptions KnownOptions() {
   o.width = 440;
   o.height = 240;
   o.margin_px = 20;
+  o.text = false;  // the geometry alone; text has its own tests
   return o;
 }
 
@@ -188,6 +191,91 @@ TEST(OsmesaRenderer, RejectsImpossibleSizesAndReportsItsVersion) {
   EXPECT_THROW(renderer.Begin(20000, 10, {}, palette::kBackground), std::invalid_argument);
   EXPECT_THROW(renderer.Finish(), std::logic_error);
   EXPECT_NE(OsmesaVersion().find("Mesa"), std::string::npos);
+}
+
+// Pixels that differ between two images of one size, and their bounding box.
+struct Difference {
+  int pixels = 0;
+  Box box{1 << 30, 1 << 30, -1, -1};
+};
+Difference Differ(const Image& a, const Image& b) {
+  Difference d;
+  for (int y = 0; y < a.height; ++y)
+    for (int x = 0; x < a.width; ++x) {
+      if (a.at(x, y) == b.at(x, y)) continue;
+      ++d.pixels;
+      d.box = {std::min(d.box.x0, x), std::min(d.box.y0, y), std::max(d.box.x1, x), std::max(d.box.y1, y)};
+    }
+  return d;
+}
+
+TEST(Text, DrawsAStringInsideItsMeasuredBoxAndNowhereElse) {
+  Image image{240, 60, std::vector<std::uint8_t>(240 * 60 * 4, 255)};
+  const Image blank = image;
+  const TextStyle style{20, palette::kScaleBar};
+  const TextExtent extent = MeasureText("Loopbench 20 m", style);
+  const PixelBox box = DrawText(&image, "Loopbench 20 m", 10, 40, style);
+  ASSERT_FALSE(box.empty());
+  EXPECT_NEAR(box.x0, 10 + extent.ink.x0, 0);  // measuring and drawing agree
+  EXPECT_EQ(box.x1 - box.x0, extent.ink.x1 - extent.ink.x0);
+  EXPECT_GE(box.x0, 10);
+  EXPECT_LE(box.x0, 13);                          // 'L' starts at the pen
+  EXPECT_NEAR(box.x1 - box.x0, 140, 30);          // about 14 glyphs of ~0.55 em
+  EXPECT_NEAR(box.y0, 40 - 15, 2);                // cap and ascender height ~0.73 em
+  EXPECT_NEAR(box.y1, 40 + 4, 2);                 // the descender of 'p'
+  EXPECT_GT(extent.ascent + extent.descent, 20);  // the font's line is taller than the em
+  const Difference d = Differ(image, blank);
+  EXPECT_TRUE(d.box.x0 >= box.x0 && d.box.x1 <= box.x1 && d.box.y0 >= box.y0 && d.box.y1 <= box.y1);
+  int dark = 0;
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x) dark += image.at(x, y).r < 128;
+  EXPECT_GT(dark, 300);  // strokes ~2 px wide
+  EXPECT_LT(dark, (box.x1 - box.x0 + 1) * (box.y1 - box.y0 + 1) / 2);
+  Image again = blank;
+  DrawText(&again, "Loopbench 20 m", 10, 40, style);
+  EXPECT_TRUE(again.rgba == image.rgba);
+  EXPECT_TRUE(MeasureText("", style).ink.empty());
+  EXPECT_GT(MeasureText("mm", style).advance, MeasureText("m", style).advance);
+}
+
+TEST(DrawMap, DrawsTheCaptionScaleBarLengthAndLegendIntoThePixels) {
+  SKIP_WITHOUT_RENDERER();
+  const std::unique_ptr<Renderer> renderer = MakeRenderer();
+  DrawMapOptions o = KnownOptions();
+  const Image bare = DrawMap(KnownScene(), *renderer, o);
+  o.text = true;
+  MapScene scene = KnownScene();
+  const Image uncaptioned = DrawMap(scene, *renderer, o);
+  scene.caption = "the known scene";
+  const Image captioned = DrawMap(scene, *renderer, o);
+
+  // The caption: bottom right, in the 20 px margin below the walls (row 220).
+  const Difference caption = Differ(captioned, uncaptioned);
+  EXPECT_GT(caption.pixels, 150);
+  EXPECT_GE(caption.box.y0, 210);  // the bottom margin (its patch may cover the wall a little)
+  EXPECT_GE(caption.box.x0, 220);
+  EXPECT_LE(caption.box.x1, 439);
+  int ink = 0;  // glyphs, not only the patch behind them
+  for (int y = caption.box.y0; y <= caption.box.y1; ++y)
+    for (int x = caption.box.x0; x <= caption.box.x1; ++x) ink += captioned.at(x, y).r < 100;
+  EXPECT_GT(ink, 40);
+
+  // The scale bar's length ("2 m") right of the bar (which ends at column 64), and the legend top right.
+  const Difference text = Differ(uncaptioned, bare);
+  int label = 0, legend = 0, elsewhere = 0;
+  for (int y = 0; y < bare.height; ++y)
+    for (int x = 0; x < bare.width; ++x) {
+      if (uncaptioned.at(x, y) == bare.at(x, y)) continue;
+      const bool in_label = x >= 64 && x <= 110 && y >= 220, in_legend = x >= 300 && y >= 18 && y <= 110;
+      (in_label ? label : in_legend ? legend : elsewhere)++;
+    }
+  EXPECT_GT(label, 30);
+  EXPECT_GT(legend, 400);  // five rows: walls, loop closures, trajectory, landmark truth and estimates
+  EXPECT_EQ(elsewhere, 0) << text.pixels;
+  int wall_swatch = 0;  // the legend's first row is the walls' colour
+  for (int y = 18; y <= 40; ++y)
+    for (int x = 300; x < 420; ++x) wall_swatch += uncaptioned.at(x, y) == palette::kWall;
+  EXPECT_GT(wall_swatch, 5);
 }
 
 TEST(Scene, FromProblemSplitsOdometryAndLoopClosuresAndMatchesTruthById) {
@@ -343,20 +431,22 @@ TEST(RenderCli, RenderExitCodes) {
   EXPECT_EQ(RunCli("render --in " + in + " --out " + Temp("no/such/dir/map.png")), 3);
 }
 
-TEST(RenderCli, OnlyCommandsThatDrawLoadOsmesa) {
+TEST(RenderCli, OnlyCommandsThatDrawLoadOsmesaAndFreeType) {
   SKIP_WITHOUT_RENDERER();
   const std::string in = WriteFile("g.g2o", kGraph);
   ASSERT_EQ(RunCli("stats " + in, "LD_DEBUG=libs"), 0);
   EXPECT_EQ(Slurp(Temp("err")).find("libOSMesa"), std::string::npos);
+  EXPECT_EQ(Slurp(Temp("err")).find("libfreetype"), std::string::npos);
   ASSERT_EQ(RunCli("render --in " + in + " --out " + Temp("map.png") + " --size 64x64", "LD_DEBUG=libs"), 0);
-  EXPECT_NE(Slurp(Temp("err")).find("libOSMesa"), std::string::npos);  // the check above can see it
+  EXPECT_NE(Slurp(Temp("err")).find("libOSMesa"), std::string::npos);  // the checks above can see them
+  EXPECT_NE(Slurp(Temp("err")).find("libfreetype"), std::string::npos);
 }
 
 TEST(RenderCli, WithoutTheRendererExitsFourSayingWhy) {
   const std::string in = WriteFile("g.g2o", kGraph), out = Temp("map.png");
   if (HaveRenderer()) {
     EXPECT_EQ(RunCli("render --in " + in + " --out " + out, "LOOPBENCH_OSMESA_MODULE=" + Temp("none.so")), 4);
-    EXPECT_NE(Slurp(Temp("err")).find("cannot load the OSMesa module"), std::string::npos)
+    EXPECT_NE(Slurp(Temp("err")).find("cannot load libloopbench_osmesa.so"), std::string::npos)
         << Slurp(Temp("err"));
   } else {
     EXPECT_EQ(RunCli("render --in " + in + " --out " + out), 4);

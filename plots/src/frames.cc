@@ -92,6 +92,10 @@ void FrameWriter::Write(const Problem2D& problem, const TracePoint& point) {
   if (frames_ >= kMaxFrames)
     throw InputError(path, 0, "more than 100000 frames: choose a larger every (--every)");
   MapScene scene = MapSceneFromProblem(problem, truth_);
+  const auto caption = options_.text.find("Caption");
+  scene.caption = (caption == options_.text.end() ? scene.caption : caption->second) + "; iteration " +
+                  std::to_string(point.iteration) + ", " + Number(point.seconds) + " s, chi2 " +
+                  Number(point.chi2);
   DrawMapOptions draw;
   draw.width = options_.width;
   draw.height = options_.height;
@@ -106,10 +110,7 @@ void FrameWriter::Write(const Problem2D& problem, const TracePoint& point) {
   text["iteration"] = std::to_string(point.iteration);
   text["seconds"] = Number(point.seconds);
   text["chi2"] = Number(point.chi2);
-  const auto caption = options_.text.find("Caption");
-  text["Caption"] = (caption == options_.text.end() ? scene.caption : caption->second) + "; iteration " +
-                    std::to_string(point.iteration) + ", " + Number(point.seconds) + " s, chi2 " +
-                    Number(point.chi2);
+  text["Caption"] = scene.caption;
   WritePng(image, path, text);
   ++frames_;
   last_iteration_ = point.iteration;

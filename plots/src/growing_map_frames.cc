@@ -146,13 +146,18 @@ void GrowingMapFrameWriter::Write(const MapSnapshot& snapshot) {
   const std::string path = (std::filesystem::path(options_.dir) / FrameWriter::FrameName(frames_)).string();
   if (frames_ >= kMaxFrames)
     throw InputError(path, 0, "more than 100000 frames: choose a larger every (--every)");
-  const MapScene scene = Scene(snapshot);
+  MapScene scene = Scene(snapshot);
+  const auto caption = options_.text.find("Caption");
+  if (caption != options_.text.end()) scene.caption = caption->second + "; " + scene.caption;
+  if (!std::isnan(snapshot.step_seconds))
+    scene.caption += "; step time " + Number(1e3 * snapshot.step_seconds, "%.3f") + " ms";
   const SE2 current = snapshot.poses.back().estimate;
   const double progress = static_cast<double>(snapshot.steps) / std::max(total_steps_, 1);
   DrawMapOptions draw;
   draw.width = options_.width;
   draw.height = options_.height;
   draw.content = world_;
+  draw.extra_legend = {{"current pose", palette::kCurrentPose}};
   // Line widths grow with the frame (1 at 720 px) so small README frames and 4K ones read alike.
   draw.line_scale = static_cast<float>(std::max(0.75, std::min(draw.width, draw.height) / 720.0));
   const float k = draw.line_scale;
@@ -194,10 +199,7 @@ void GrowingMapFrameWriter::Write(const MapSnapshot& snapshot) {
   text["pose_index"] = std::to_string(snapshot.poses.back().index);
   text["landmarks"] = std::to_string(scene.landmarks.size());
   if (!std::isnan(snapshot.step_seconds)) text["step_seconds"] = Number(snapshot.step_seconds);
-  const auto caption = options_.text.find("Caption");
-  text["Caption"] = caption == options_.text.end() ? scene.caption : caption->second + "; " + scene.caption;
-  if (!std::isnan(snapshot.step_seconds))
-    text["Caption"] += "; step time " + Number(1e3 * snapshot.step_seconds, "%.3f") + " ms";
+  text["Caption"] = scene.caption;
   WritePng(image, path, text);
   ++frames_;
 }

@@ -2,11 +2,10 @@
 
 #include <dlfcn.h>
 
-#include <cstdlib>
-#include <filesystem>
 #include <memory>
 #include <stdexcept>
 
+#include "module_loader.h"
 #include "osmesa_module.h"
 
 namespace loopbench {
@@ -22,44 +21,15 @@ struct Module {
 };
 
 #if LOOPBENCH_WITH_OSMESA
-// Where the module may be: $LOOPBENCH_OSMESA_MODULE, next to the executable, the build tree.
-std::vector<std::string> Candidates() {
-  std::vector<std::string> paths;
-  if (const char* env = std::getenv("LOOPBENCH_OSMESA_MODULE"); env != nullptr && *env != '\0') return {env};
-  std::error_code ec;
-  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (!ec) paths.push_back((exe.parent_path() / kModuleName).string());
-  paths.push_back(LOOPBENCH_OSMESA_MODULE_PATH);
-  return paths;
-}
-
 Module Load() {
   Module m;
-  m.error = "cannot load the OSMesa module";
-  for (const std::string& path : Candidates()) {
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) {
-      m.error += "; " + path + ": no such file";
-      continue;
-    }
-    // Never closed: the context lives until exit.
-    void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
-    if (handle == nullptr) {
-      const char* why = dlerror();
-      m.error += "; " + std::string(why ? why : path);
-      continue;
-    }
-    auto abi = reinterpret_cast<LoopbenchGlAbiFn>(dlsym(handle, LOOPBENCH_GL_ABI_SYMBOL));
-    if (abi == nullptr || abi() != kLoopbenchGlAbi) {
-      m.error += "; " + path + ": not a loopbench OSMesa module of this version";
-      continue;
-    }
-    m.draw = reinterpret_cast<LoopbenchGlDrawFn>(dlsym(handle, LOOPBENCH_GL_DRAW_SYMBOL));
-    m.version = reinterpret_cast<LoopbenchGlVersionFn>(dlsym(handle, LOOPBENCH_GL_VERSION_SYMBOL));
-    if (m.draw != nullptr && m.version != nullptr) return m;
-    m.draw = nullptr;
-    m.error += "; " + path + ": entry points missing";
-  }
+  void* handle = internal::LoadModule(kModuleName, "LOOPBENCH_OSMESA_MODULE", LOOPBENCH_OSMESA_MODULE_PATH,
+                                      LOOPBENCH_GL_ABI_SYMBOL, kLoopbenchGlAbi, &m.error);
+  if (handle == nullptr) return m;
+  m.draw = reinterpret_cast<LoopbenchGlDrawFn>(dlsym(handle, LOOPBENCH_GL_DRAW_SYMBOL));
+  m.version = reinterpret_cast<LoopbenchGlVersionFn>(dlsym(handle, LOOPBENCH_GL_VERSION_SYMBOL));
+  if (m.draw == nullptr || m.version == nullptr)
+    m.draw = nullptr, m.error = "OSMesa module: entry points missing";
   return m;
 }
 #endif

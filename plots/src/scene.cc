@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "map_text.h"
+
 namespace loopbench {
 namespace {
 
@@ -117,7 +119,14 @@ Image DrawMap(const MapScene& scene, Renderer& r, const DrawMapOptions& o, MapLe
     r.DrawLines(lines, palette::kScaleBar, 2.0f * k);
   }
   if (legend) *legend = {world, metres_per_pixel, bar};
-  return r.Finish();
+  Image image = r.Finish();
+  if (o.text) {
+    const internal::ScaleBarPixels pixels{static_cast<double>(std::max(o.margin_px, 8)),
+                                          o.height - std::max(0.5 * o.margin_px, 6.0), bar / metres_per_pixel,
+                                          bar};
+    internal::DrawMapText(scene, o, pixels, &image);
+  }
+  return image;
 }
 
 MapScene MapSceneFromProblem(const Problem2D& problem, const Problem2D* truth) {

@@ -32,11 +32,11 @@ struct MapSnapshot {
     Vector2 estimate = Vector2::Constant(std::numeric_limits<double>::quiet_NaN());
   };
 
-  int steps = 0;                       // steps done so far (1-based); the frame is "after step `steps`"
-  std::vector<Pose> poses;             // in step order; the last one is the current pose
-  std::vector<Edge> edges;             // edges whose both poses are in `poses`, in order of appearance
-  std::vector<Landmark> landmarks;     // in order of first observation
-  std::vector<Vector2> current_rays;   // estimates of the landmarks the current pose observes (ray ends)
+  int steps = 0;                      // steps done so far (1-based); the frame is "after step `steps`"
+  std::vector<Pose> poses;            // in step order; the last one is the current pose
+  std::vector<Edge> edges;            // edges whose both poses are in `poses`, in order of appearance
+  std::vector<Landmark> landmarks;    // in order of first observation
+  std::vector<Vector2> current_rays;  // estimates of the landmarks the current pose observes (ray ends)
   double step_seconds = std::numeric_limits<double>::quiet_NaN();  // the step's time; NaN: unknown
   std::map<std::string, std::string> text;  // engine-specific PNG text chunks (e.g. treemap's "leaves")
 };

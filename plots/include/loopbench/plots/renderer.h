@@ -3,9 +3,9 @@
 // The drawing interface behind every map image: a back-end (OsmesaRenderer today; an EGL or CPU one later,
 // since OSMesa left Mesa in 25.1) draws world-space lines, points and covariance ellipses into an RGBA image.
 //
-// There is deliberately no DrawText: text would need a font dependency. Map scale is shown as a scale bar
-// (a line with tick marks, drawn by DrawMap in scene.h), and the caption and the scale bar's length go into
-// the PNG's tEXt chunks ("Caption", "ScaleBar"; see png.h) instead of into the pixels.
+// Back-ends draw no text: DrawMap (scene.h) draws the caption, the scale bar's length and the legend with
+// FreeType on the CPU into the finished image (text.h), and also stores them in the PNG's text chunks
+// ("Caption", "ScaleBar", "Legend"; see png.h).
 //
 // Coordinates: world x to the right, world y up. Begin() maps the world bounds onto the whole image, so
 // pass bounds with the image's aspect ratio (FitBounds) for an undistorted map. Widths and sizes are in

@@ -2,12 +2,14 @@
 
 // What a 2-D world map shows, and how it is drawn. Every element has a fixed colour (palette below), so that
 // maps from different runs, engines and papers read the same way; elements are drawn bottom to top in the
-// palette's order. Colours and default sizes: docs/figures.md §Map colours and sizes. The caption is not
-// drawn (no font dependency); see renderer.h.
+// palette's order. Colours and default sizes: docs/figures.md §Map colours and sizes. The caption, the
+// scale bar's length and a legend of what the map shows are drawn as text on top (text.h) and also go into
+// the PNG's text chunks (MapLegend::TextChunks).
 
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "loopbench/model/problem2d.h"
@@ -39,7 +41,7 @@ struct MapScene {
   std::vector<Segment> odometry_edges;
   std::vector<Segment> loop_closures;
   std::vector<CovarianceEllipse> ellipses;  // optional
-  std::string caption;                      // for the PNG's "Caption" chunk; not drawn
+  std::string caption;                      // drawn bottom right (cut to fit) and the "Caption" chunk
 };
 
 struct DrawMapOptions {
@@ -55,6 +57,10 @@ struct DrawMapOptions {
   // The world to fit into the image (margins added as for the scene's own bounds) instead of the scene's
   // bounds: the same for every frame of a video or every panel of a figure. What lies outside is clipped.
   std::optional<Bounds> content;
+  // Text in the pixels (caption, scale-bar length, legend top right); off: a bare map.
+  bool text = true;
+  // More legend rows after the scene's elements (e.g. a growing map's current pose), drawn as swatches.
+  std::vector<std::pair<std::string, Colour>> extra_legend;
 };
 
 // What DrawMap chose, for the PNG's text chunks.
