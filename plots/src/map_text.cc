@@ -88,7 +88,10 @@ void DrawLegend(const std::vector<Row>& rows, const TextStyle& style, int right,
   int width = 0;
   for (const Row& r : rows) width = std::max(width, MeasureText(r.name, style).advance);
   const int pad = 4, x0 = right - (pad + swatch + pad + width + pad);
-  FillBox(image, {x0, top, right, top + pad + line * static_cast<int>(rows.size()) + pad}, kPatch);
+  const int bottom = top + pad + line * static_cast<int>(rows.size()) + pad;
+  // A legend that would cover much of a small image (a thumbnail frame) is left out; the chunk has it.
+  if (5 * (right - x0) > 2 * image->width || 5 * (bottom - top) > 2 * image->height) return;
+  FillBox(image, {x0, top, right, bottom}, kPatch);
   for (size_t i = 0; i < rows.size(); ++i) {
     const int baseline = top + pad + line * static_cast<int>(i) + m.ascent;
     const int mid = baseline - m.ascent / 3;

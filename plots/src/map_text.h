@@ -13,8 +13,9 @@ struct ScaleBarPixels {
   double metres = 0;
 };
 
-// Draws the legend (top right), the scale bar's length (right of the bar) and the caption (bottom right,
-// cut to fit) over `image`, each on a translucent background patch.
+// Draws the legend (top right; left out when it would cover over 40 % of the width or height), the scale
+// bar's length (right of the bar) and the caption (bottom right, cut to fit) over `image`, each on a
+// translucent background patch.
 void DrawMapText(const MapScene& scene, const DrawMapOptions& options, const ScaleBarPixels& bar,
                  Image* image);
 
