@@ -79,6 +79,7 @@ loopbench_test(g2o_test)
 loopbench_test(toro_test)
 loopbench_test(isam_test)
 loopbench_test(format_test)
+loopbench_test(extreme_values_test)
 loopbench_test(initialise_test)
 loopbench_test(ground_truth_test Ceres::ceres GTest::gmock)
 # Ceres' optimum on the public M3500 and Intel files, read from ../shared/data (skipped without them).

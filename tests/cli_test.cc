@@ -230,4 +230,70 @@ TEST(Cli, EkfSolvesAnOdometryLandmarkWorldAndRejectsLoops) {
   EXPECT_EQ(RunCli("solve --engine ekf --window 2 --in " + line).exit_code, 2);
 }
 
+// Extreme magnitudes: chi2 not finite at the file's estimate is bad input at its record (exit 3); huge
+// information on a satisfied edge solves.
+TEST(Cli, ValuesWhoseChi2OverflowsAreBadInputAtTheirRecord) {
+  const std::string measurement =
+      WriteFile("m.g2o", "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\nEDGE_SE2 0 1 1e300 0 0 1 0 0 1 0 1\n");
+  const std::string coordinates =
+      WriteFile("c.g2o", "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1e155 0 0\nEDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\n");
+  for (const std::string& path : {measurement, coordinates}) {
+    for (const char* engine : {"ceres", "sgd", "treemap"}) {
+      const Result r = RunCli(std::string("solve --engine ") + engine + " --in " + path);
+      EXPECT_EQ(r.exit_code, 3) << engine << " " << path;
+      EXPECT_EQ(r.err.rfind("loopbench: error: " + path + ":3: chi2 at the file's estimate is not finite", 0),
+                0u)
+          << r.err;
+    }
+    EXPECT_EQ(RunCli("stats " + path).exit_code, 3);
+  }
+  const std::string information = WriteFile("i.g2o",
+                                            "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\nVERTEX_SE2 2 2 0 0\n"
+                                            "EDGE_SE2 0 1 1 0 0 1e200 0 0 1e200 0 1e200\n"
+                                            "EDGE_SE2 1 2 1 0 0 1 0 0 1 0 1\n");
+  const std::string report = Temp("i_report.json");
+  const Result r = RunCli("solve --engine ceres --in " + information + " --report " + report);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(nlohmann::json::parse(Slurp(report))["final_chi2"].is_number());
+}
+
+// Skipped records: one warning line per tag with its count and first line; --quiet silences it, --strict
+// makes it an error.
+TEST(Cli, WarnsOnceAboutSkippedRecords) {
+  const std::string path =
+      WriteFile("unknown.g2o", std::string(kGood) + "FOO 1 2 3\nFOO 4\nPARAMS_SE2OFFSET 0 0 0 0\n");
+  const std::string foo =
+      "loopbench: warning: " + path +
+      ": skipped 2 records with unknown tag 'FOO' (first at line 7); --strict makes this an "
+      "error\n";
+  const std::string params =
+      "loopbench: warning: " + path +
+      ": ignored 1 record with tag 'PARAMS_SE2OFFSET' (a g2o parameter block, not read by "
+      "loopbench; first at line 9); --strict makes this an error\n";
+  const Result stats = RunCli("stats " + path);
+  EXPECT_EQ(stats.exit_code, 0);
+  EXPECT_EQ(stats.err, foo + params);
+  const Result one = RunCli("stats " + WriteFile("one.g2o", std::string(kGood) + "BAR 1\n"));
+  EXPECT_NE(one.err.find(": skipped 1 record with unknown tag 'BAR' (first at line 7)"), std::string::npos)
+      << one.err;
+  for (const std::string& command : {"stats " + path, "solve --in " + path + " --report " + Temp("r.json"),
+                                     "convert " + path + " " + Temp("out.graph") + " --to toro"}) {
+    EXPECT_EQ(RunCli(command).err, foo + params) << command;
+    const Result quiet = RunCli(command + " --quiet");
+    EXPECT_EQ(quiet.exit_code, 0) << command;
+    EXPECT_EQ(quiet.err, "") << command;
+    const Result strict = RunCli(command + " --strict");
+    EXPECT_EQ(strict.exit_code, 3) << command;
+    EXPECT_EQ(strict.err, "loopbench: error: " + path + ":7: unknown tag 'FOO' (strict mode)\n") << command;
+  }
+  const std::string toro = WriteFile("equiv.graph",
+                                     "VERTEX2 0 0 0 0\nVERTEX2 1 1 0 0\nEQUIV 0 1\n"
+                                     "EDGE2 0 1 1 0 0 1 0 1 1 0 0\n");
+  EXPECT_EQ(
+      RunCli("stats " + toro).err,
+      "loopbench: warning: " + toro +
+          ": ignored 1 record with tag 'EQUIV' (TORO vertex merging, not read by loopbench; first at line "
+          "3); --strict makes this an error\n");
+}
+
 }  // namespace

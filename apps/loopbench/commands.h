@@ -25,6 +25,7 @@ struct SolveCommandOptions {
   std::string report;           // report JSON path; stdout when empty
   std::string trace;            // per-iteration trace JSON path (iterative engines), optional
   bool strict = false;
+  bool quiet = false;              // no warning about skipped records
   int max_iterations = 200;        // ceres: LM iterations per start
   int iterations = 100;            // iterative engines: passes / sweeps / cycles
   double seconds = 0.0;            // iterative engines: time budget (0: none)
@@ -49,6 +50,7 @@ struct StatsCommandOptions {
   std::string in;
   std::string format = "auto";
   bool strict = false;
+  bool quiet = false;  // no warning about skipped records
   bool json = false;
 };
 int RunStats(const StatsCommandOptions& options);
@@ -58,6 +60,7 @@ struct ConvertCommandOptions {
   std::string from = "auto";
   std::string to = "g2o";
   bool strict = false;
+  bool quiet = false;  // no warning about skipped records
 };
 int RunConvert(const ConvertCommandOptions& options);
 
@@ -116,6 +119,7 @@ struct RenderCommandOptions {
   std::string size = "1024x1024";  // WxH, each 16..16384; malformed is bad usage (exit 2)
   std::string caption;             // default: what was drawn
   bool strict = false;
+  bool quiet = false;  // no warning about skipped records
   std::string command_line;
 };
 int RunRender(const RenderCommandOptions& options);

@@ -2,19 +2,22 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <utility>
+#include <vector>
 
 #include "commands.h"
 #include "loopbench/model/input_error.h"
 
 namespace loopbench::cli {
 
-Problem2D ReadInput(const std::string& path, const std::string& format, bool strict, ReadSummary* summary,
-                    FileFormat* detected) {
+Problem2D ReadInput(const std::string& path, const std::string& format, const InputFlags& flags,
+                    ReadSummary* summary, FileFormat* detected) {
   FileFormat f;
   if (format == "auto") {
     f = DetectFileFormat(path);
@@ -23,8 +26,32 @@ Problem2D ReadInput(const std::string& path, const std::string& format, bool str
   }
   if (detected) *detected = f;
   ReadOptions options;
-  options.strict = strict;
-  return ReadProblemFile(path, f, options, summary);
+  options.strict = flags.strict;
+  ReadSummary local;
+  ReadSummary& read = summary != nullptr ? *summary : local;
+  Problem2D problem = ReadProblemFile(path, f, options, &read);
+  if (!flags.quiet) std::cerr << SkippedRecordWarnings(path, read);
+  return problem;
+}
+
+std::string SkippedRecordWarnings(const std::string& path, const ReadSummary& summary) {
+  std::vector<std::pair<std::string, SkippedTag>> tags(summary.skipped.begin(), summary.skipped.end());
+  std::stable_sort(tags.begin(), tags.end(),
+                   [](const auto& a, const auto& b) { return a.second.first_line < b.second.first_line; });
+  std::string text;
+  for (const auto& [tag, skipped] : tags) {
+    const std::string records = std::to_string(skipped.count) + (skipped.count == 1 ? " record" : " records");
+    const std::string first = "first at line " + std::to_string(skipped.first_line);
+    text += "loopbench: warning: " + path + ": ";
+    if (skipped.ignored.empty()) {
+      text += "skipped " + records + " with unknown tag '" + tag + "' (" + first + ")";
+    } else {
+      text += "ignored " + records + " with tag '" + tag + "' (" + skipped.ignored +
+              ", not read by loopbench; " + first + ")";
+    }
+    text += "; --strict makes this an error\n";
+  }
+  return text;
 }
 
 void WriteText(const std::string& path, const std::string& text) {

@@ -9,7 +9,7 @@ int RunConvert(const ConvertCommandOptions& o) {
   FileFormat to;
   if (!ParseFileFormat(o.to, &to)) throw UsageError("unknown output format '" + o.to + "'");
   ReadSummary read;
-  const Problem2D problem = ReadInput(o.in, o.from, o.strict, &read);
+  const Problem2D problem = ReadInput(o.in, o.from, {o.strict, o.quiet}, &read);
   WriteProblemFile(problem, o.out, to);
   return 0;
 }

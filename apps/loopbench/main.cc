@@ -81,6 +81,7 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   solve_cmd->add_flag("--strict", solve.strict, "Unknown record tags are errors");
+  solve_cmd->add_flag("--quiet", solve.quiet, "No warning about skipped records");
   solve_cmd->add_option("--iterations", solve.iterations, "Iterative engines: passes, sweeps or cycles")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
@@ -129,6 +130,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   stats_cmd->add_flag("--json", stats.json, "Print JSON instead of text");
   stats_cmd->add_flag("--strict", stats.strict, "Unknown record tags are errors");
+  stats_cmd->add_flag("--quiet", stats.quiet, "No warning about skipped records");
 
   ConvertCommandOptions convert;
   CLI::App* convert_cmd = app.add_subcommand("convert", "Convert between g2o, TORO and iSAM text formats");
@@ -141,6 +143,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"g2o", "toro", "isam"}))
       ->required();
   convert_cmd->add_flag("--strict", convert.strict, "Unknown record tags are errors");
+  convert_cmd->add_flag("--quiet", convert.quiet, "No warning about skipped records");
 
   CLI::App* generate_cmd = app.add_subcommand("generate", "Generate a synthetic world");
   generate_cmd->require_subcommand(1);
@@ -206,6 +209,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"auto", "g2o", "toro", "isam"}))
       ->capture_default_str();
   render_cmd->add_flag("--strict", render.strict, "Unknown record tags are errors");
+  render_cmd->add_flag("--quiet", render.quiet, "No warning about skipped records");
 
   VideoCommandOptions video;
   CLI::App* video_cmd = app.add_subcommand(

@@ -84,9 +84,9 @@ int Render(const RenderCommandOptions& o) {
     return text;
   });
   auto read_truth = std::async(std::launch::async, [&o] {
-    return o.truth.empty() ? Problem2D{} : ReadInput(o.truth, o.format, o.strict, nullptr);
+    return o.truth.empty() ? Problem2D{} : ReadInput(o.truth, o.format, {o.strict, o.quiet}, nullptr);
   });
-  const Problem2D problem = ReadInput(o.in, o.format, o.strict, nullptr);
+  const Problem2D problem = ReadInput(o.in, o.format, {o.strict, o.quiet}, nullptr);
   const Problem2D truth = read_truth.get();
   MapScene scene = MapSceneFromProblem(problem, o.truth.empty() ? nullptr : &truth);
   if (!o.plan.empty()) {

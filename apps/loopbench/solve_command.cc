@@ -74,7 +74,7 @@ std::unique_ptr<TreemapFrameWriter> TreemapFrames(const SolveCommandOptions& o, 
   FrameOptions frame_options = MakeFrameOptions(o);
   Problem2D truth;
   if (!o.frames_truth.empty()) {
-    truth = ReadInput(o.frames_truth, o.format, o.strict, nullptr);
+    truth = ReadInput(o.frames_truth, o.format, {o.strict, o.quiet}, nullptr);
     frame_options.text["truth"] = o.frames_truth;
   }
   FloorPlan plan;
@@ -138,7 +138,7 @@ int RunSolve(const SolveCommandOptions& o) {
 
   ReadSummary read;
   FileFormat format;
-  Problem2D problem = ReadInput(o.in, o.format, o.strict, &read, &format);
+  Problem2D problem = ReadInput(o.in, o.format, {o.strict, o.quiet}, &read, &format);
   if (!o.out.empty()) {  // fail now, not after the solve, if the result cannot be written as g2o
     std::ostringstream probe;
     WriteG2o(problem, probe);

@@ -14,7 +14,7 @@ int RunStats(const StatsCommandOptions& o) {
   ReadSummary read;
   FileFormat format;
   // Reading validates: a disconnected or otherwise invalid graph is reported as bad input (exit 3).
-  const Problem2D problem = ReadInput(o.in, o.format, o.strict, &read, &format);
+  const Problem2D problem = ReadInput(o.in, o.format, {o.strict, o.quiet}, &read, &format);
   const std::vector<bool> odometry = problem.OdometryMask();
   const auto odometry_edges = std::count(odometry.begin(), odometry.end(), true);
   const Chi2Breakdown chi2 = EvaluateChi2(problem);

@@ -1,10 +1,12 @@
 #include "loopbench/engine/registry.h"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <stdexcept>
 
 #include "loopbench/model/chi2.h"
+#include "loopbench/model/input_error.h"
 #include "loopbench/model/step.h"
 #include "loopbench/sgd/lumped.h"
 
@@ -146,6 +148,35 @@ void CheckTakes(const EngineInfo& info, const Problem2D& problem) {
   }
 }
 
+// The engine's arithmetic must have stayed finite: a non-finite chi2 or estimate is not a result. The input
+// passed the readers' checks (finite chi2 at its estimate), so what overflowed are magnitudes or information
+// ratios the engine cannot carry in double precision: bad input for this engine, named with the file.
+void CheckFinite(const EngineSummary& s, const Problem2D& problem) {
+  const std::string engine = "engine '" + s.engine + "'";
+  const std::string hint =
+      "; the input's magnitudes or information ratios exceed what it computes in double precision";
+  auto fail = [&](const std::string& what) {
+    throw InputError(problem.source, 0, engine + " " + what + hint);
+  };
+  if (!std::isfinite(s.initial_chi2)) fail("started from an estimate whose chi2 is not finite");
+  for (const PoseVertex& v : problem.poses) {
+    const Vector3 x(v.estimate.x(), v.estimate.y(), v.estimate.theta());
+    if (!x.array().isFinite().all()) fail("left pose " + std::to_string(v.id) + " with a non-finite estimate");
+  }
+  for (const PointVertex& v : problem.points) {
+    if (!v.estimate.array().isFinite().all())
+      fail("left point " + std::to_string(v.id) + " with a non-finite estimate");
+  }
+  if (!std::isfinite(s.final_chi2)) fail("ended with a chi2 that is not finite");
+}
+
+EngineSummary Dispatch(const std::string& name, const EngineOptions& options, Problem2D* problem) {
+  if (name == "ceres") return RunCeres(options.ceres, problem);
+  if (name == "treemap") return RunTreemap(options.treemap, problem);
+  if (name == "ekf") return RunEkf(options.ekf, problem);
+  return RunIterative(name, options, problem);
+}
+
 }  // namespace
 
 void EngineOptions::SetStopping(const StoppingRule& rule) {
@@ -195,10 +226,9 @@ EngineSummary RunEngine(const std::string& name, const EngineOptions& options, P
   const EngineInfo* info = FindEngine(name);
   if (!info) throw std::invalid_argument("unknown engine '" + name + "' (" + EngineNames() + ")");
   CheckTakes(*info, *problem);
-  if (name == "ceres") return RunCeres(options.ceres, problem);
-  if (name == "treemap") return RunTreemap(options.treemap, problem);
-  if (name == "ekf") return RunEkf(options.ekf, problem);
-  return RunIterative(name, options, problem);
+  EngineSummary summary = Dispatch(name, options, problem);
+  CheckFinite(summary, *problem);
+  return summary;
 }
 
 json ToJson(const EngineSummary& s, bool with_trace) {

@@ -11,6 +11,7 @@
 #include "loopbench/model/initialise.h"
 #include "loopbench/model/input_error.h"
 #include "loopbench/model/problem2d_builder.h"
+#include "loopbench/model/validate.h"
 
 namespace loopbench {
 namespace {
@@ -72,6 +73,14 @@ void RequirePoseEdgeSpanningTree(const Problem2D& p) {
   }
 }
 
+// g2o's other vertex, edge and parameter types (VERTEX_SE3:QUAT, EDGE_PRIOR_SE2, PARAMS_SE2OFFSET, ...) are
+// part of the format, but loopbench reads none of them.
+std::string IgnoredG2oTag(const std::string& tag) {
+  if (tag.rfind("PARAMS_", 0) == 0) return "a g2o parameter block";
+  if (tag.rfind("VERTEX_", 0) == 0 || tag.rfind("EDGE_", 0) == 0) return "a g2o type";
+  return {};
+}
+
 }  // namespace
 
 Problem2D ReadG2o(std::istream& in, const std::string& name, const ReadOptions& options,
@@ -109,11 +118,15 @@ Problem2D ReadG2o(std::istream& in, const std::string& name, const ReadOptions& 
       ExpectAtLeastValues(r, 1);
       for (std::size_t i = 1; i <= r.num_values(); ++i) builder.Fix(ParseId(r, i, "id"), r.line);
     } else {
-      internal::HandleUnknownTag(r, options, &seen);
+      internal::HandleUnknownTag(r, options, &seen, IgnoredG2oTag(tag));
     }
   }
   seen.lines = reader.lines();
-  if (has_vertices || !has_edges) return std::move(builder).Build();
+  if (has_vertices || !has_edges) {
+    Problem2D problem = std::move(builder).Build();
+    ValidateChi2(problem);
+    return problem;
+  }
   // Edges only: create the vertices the edges name, then set them along the pose-edge spanning tree.
   seen.vertices_from_edges = true;
   BuildOptions build;
@@ -121,6 +134,7 @@ Problem2D ReadG2o(std::istream& in, const std::string& name, const ReadOptions& 
   Problem2D problem = std::move(builder).Build(build);
   RequirePoseEdgeSpanningTree(problem);
   Initialise(Initialisation::kTree, &problem);
+  ValidateChi2(problem);  // at the estimate the file implies
   return problem;
 }
 

@@ -10,6 +10,7 @@
 #include "loopbench/model/initialise.h"
 #include "loopbench/model/input_error.h"
 #include "loopbench/model/problem2d_builder.h"
+#include "loopbench/model/validate.h"
 
 namespace loopbench {
 namespace {
@@ -86,6 +87,7 @@ Problem2D ReadIsam(std::istream& in, const std::string& name, const ReadOptions&
   build.validate = true;
   Problem2D problem = std::move(builder).Build(build);
   Initialise(Initialisation::kOdometry, &problem);
+  ValidateChi2(problem);  // at the estimate the file implies (its odometry)
   return problem;
 }
 

@@ -130,11 +130,16 @@ VertexId ParseId(const Record& record, std::size_t i, const char* what) {
   return value;
 }
 
-void HandleUnknownTag(const Record& record, const ReadOptions& options, ReadSummary* summary) {
+void HandleUnknownTag(const Record& record, const ReadOptions& options, ReadSummary* summary,
+                      const std::string& ignored) {
   if (options.strict) record.Fail("unknown tag '" + record.tag() + "' (strict mode)");
-  if (summary != nullptr) {
-    ++summary->unknown_records;
-    ++summary->unknown_tags[record.tag()];
+  if (summary == nullptr) return;
+  ++summary->unknown_records;
+  ++summary->unknown_tags[record.tag()];
+  SkippedTag& skipped = summary->skipped[record.tag()];
+  if (skipped.count++ == 0) {
+    skipped.first_line = record.line;
+    skipped.ignored = ignored;
   }
 }
 

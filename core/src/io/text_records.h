@@ -60,8 +60,10 @@ double ParseDouble(const Record& record, std::size_t i, const char* what = nullp
 // Value i as a 64-bit integer id (rejects "1.5", "1e3" and overflow).
 VertexId ParseId(const Record& record, std::size_t i, const char* what = nullptr);
 
-// Counts an unknown tag in `summary` (may be null), or throws with options.strict.
-void HandleUnknownTag(const Record& record, const ReadOptions& options, ReadSummary* summary);
+// Counts a skipped record in `summary` (may be null), or throws with options.strict. `ignored` names what the
+// tag is when the format defines it but loopbench does not read it (SkippedTag::ignored); empty: unknown.
+void HandleUnknownTag(const Record& record, const ReadOptions& options, ReadSummary* summary,
+                      const std::string& ignored = {});
 
 // Opens `path` for reading; throws InputError(path, 0, "cannot open file: <strerror>").
 std::ifstream OpenInputFile(const std::string& path);

@@ -7,6 +7,7 @@
 #include "io/text_records.h"
 #include "loopbench/model/input_error.h"
 #include "loopbench/model/problem2d_builder.h"
+#include "loopbench/model/validate.h"
 
 namespace loopbench {
 namespace {
@@ -57,13 +58,19 @@ Problem2D ReadToro(std::istream& in, const std::string& name, const ReadOptions&
       const double dx = ParseDouble(r, 3, "dx"), dy = ParseDouble(r, 4, "dy");
       const double dtheta = ParseDouble(r, 5, "dtheta");
       builder.AddEdge(from, to, SE2(dx, dy, dtheta), ToroInformation(r, 6), r.line);
+    } else if (tag == "EQUIV") {
+      internal::HandleUnknownTag(r, options, &seen, "TORO vertex merging");
+    } else if (tag == "FIX") {
+      internal::HandleUnknownTag(r, options, &seen,
+                                 "a fixed vertex; a TORO file's gauge is its lowest-id pose");
     } else {
-      // Includes EQUIV (vertex merging), which loopbench does not support.
       internal::HandleUnknownTag(r, options, &seen);
     }
   }
   seen.lines = reader.lines();
-  return std::move(builder).Build();
+  Problem2D problem = std::move(builder).Build();
+  ValidateChi2(problem);
+  return problem;
 }
 
 Problem2D ReadToroFile(const std::string& path, const ReadOptions& options, ReadSummary* summary) {

@@ -1,11 +1,15 @@
 #include "loopbench/model/validate.h"
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <deque>
 #include <string>
+#include <vector>
 
 #include "loopbench/model/input_error.h"
+#include "loopbench/model/residuals.h"
 
 namespace loopbench {
 namespace {
@@ -29,7 +33,62 @@ std::string InformationFault(const Eigen::Matrix<double, N, N>& info) {
   return {};
 }
 
+// One edge's or observation's chi2 term, with what the message says about it.
+struct Chi2Term {
+  int line;
+  double chi2;
+  std::string what;  // "edge from pose 0 to pose 1: error (1e+300, 0, 0)"
+};
+
+template <int N>
+std::string ErrorText(const Eigen::Matrix<double, N, 1>& e) {
+  std::string text = "(";
+  for (int i = 0; i < N; ++i) {
+    char value[32];
+    std::snprintf(value, sizeof(value), "%.6g", e[i]);
+    text.append(i ? ", " : "").append(value);
+  }
+  return text + ")";
+}
+
+std::vector<Chi2Term> Chi2Terms(const Problem2D& p) {
+  std::vector<Chi2Term> terms;
+  terms.reserve(p.edges.size() + p.observations.size());
+  for (const PoseEdge& e : p.edges) {
+    const Vector3 r = PoseEdgeError(p.poses[e.from].estimate, p.poses[e.to].estimate, e.measurement);
+    terms.push_back({e.line, r.dot(e.information * r),
+                     "edge from pose " + std::to_string(p.poses[e.from].id) + " to pose " +
+                         std::to_string(p.poses[e.to].id) + ": error " + ErrorText<3>(r)});
+  }
+  for (const Observation& o : p.observations) {
+    const Vector2 r = ObservationError(p.poses[o.pose].estimate, p.points[o.point].estimate, o.measurement);
+    terms.push_back({o.line, r.dot(o.information * r),
+                     "observation of point " + std::to_string(p.points[o.point].id) + " from pose " +
+                         std::to_string(p.poses[o.pose].id) + ": error " + ErrorText<2>(r)});
+  }
+  std::stable_sort(terms.begin(), terms.end(),
+                   [](const Chi2Term& a, const Chi2Term& b) { return a.line < b.line; });
+  return terms;
+}
+
 }  // namespace
+
+void ValidateChi2(const Problem2D& p) {
+  double total = 0.0;
+  for (const Chi2Term& t : Chi2Terms(p)) {
+    if (!std::isfinite(t.chi2)) {
+      throw InputError(p.source, t.line,
+                       "chi2 at the file's estimate is not finite (" + t.what +
+                           "): values this large overflow double precision");
+    }
+    total += t.chi2;
+    if (!std::isfinite(total)) {
+      throw InputError(p.source, t.line,
+                       "chi2 at the file's estimate overflows at this record (" + t.what +
+                           "): values this large overflow double precision");
+    }
+  }
+}
 
 void Validate(const Problem2D& p) {
   const std::string& src = p.source;

@@ -67,7 +67,8 @@ std::string EngineNames();
 
 // Runs the named engine on the problem's current estimate and leaves its result there. Throws
 // std::invalid_argument for an unknown name, invalid options, or a problem the engine does not take (see
-// EngineInfo), InputError where the input itself is at fault.
+// EngineInfo), InputError where the input itself is at fault, including a non-finite chi2 or estimate
+// after the engine (magnitudes it cannot compute in double precision).
 //   sgd on a landmark problem optimises the poses of the lumped pose graph (sgd/lumped.h), then
 //   recomputes the points; its chi2 values are of the landmark problem, its trace of the lumped graph.
 //   ekf: a landmark problem whose pose edges are the odometry chain; each pose keeps the filtered estimate

@@ -1,0 +1,167 @@
+// Extreme magnitudes: a file whose chi2 at its own estimate is not finite is rejected when it is read (at
+// the first record that makes it so); a file with huge information on a satisfied edge is a valid problem
+// that every engine solves to a finite chi2.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
+#include <set>
+#include <sstream>
+#include <string>
+
+#include "loopbench/engine/registry.h"
+#include "loopbench/io/g2o.h"
+#include "loopbench/io/isam.h"
+#include "loopbench/io/toro.h"
+#include "loopbench/model/chi2.h"
+#include "loopbench/model/input_error.h"
+
+namespace loopbench {
+namespace {
+
+// The InputError a reader throws on `text` ("" when it reads).
+template <typename Reader>
+InputError ReadError(Reader read, const std::string& name, const std::string& text) {
+  std::istringstream in(text);
+  try {
+    read(in, name, ReadOptions{}, nullptr);
+  } catch (const InputError& e) {
+    return e;
+  }
+  return InputError(name, -1, "read without error");
+}
+
+const char* kHugeMeasurement =
+    "VERTEX_SE2 0 0 0 0\n"
+    "VERTEX_SE2 1 1 0 0\n"
+    "EDGE_SE2 0 1 1e300 0 0 1 0 0 1 0 1\n";
+
+const char* kHugeCoordinates =
+    "VERTEX_SE2 0 0 0 0\n"
+    "VERTEX_SE2 1 1e155 0 0\n"
+    "EDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\n";
+
+// Information 1e200 on edges the estimate satisfies exactly: chi2 0, a valid problem.
+const char* kHugeInformation =
+    "VERTEX_SE2 0 0 0 0\n"
+    "VERTEX_SE2 1 1 0 0\n"
+    "VERTEX_SE2 2 2 0 0\n"
+    "EDGE_SE2 0 1 1 0 0 1e200 0 0 1e200 0 1e200\n"
+    "EDGE_SE2 1 2 1 0 0 1 0 0 1 0 1\n";
+
+// The same with a landmark and odometry only, for the landmark engines (the EKF).
+const char* kHugeInformationLandmarks =
+    "VERTEX_SE2 0 0 0 0\n"
+    "VERTEX_SE2 1 1 0 0\n"
+    "VERTEX_XY 10 2 1\n"
+    "EDGE_SE2 0 1 1 0 0 1e200 0 0 1e200 0 1e200\n"
+    "EDGE_SE2_XY 0 10 2 1 1 0 1\n"
+    "EDGE_SE2_XY 1 10 1 1.1 1 0 1\n";
+
+TEST(ExtremeValues, HugeMeasurementIsRejectedAtItsRecord) {
+  const InputError e = ReadError(ReadG2o, "m.g2o", kHugeMeasurement);
+  EXPECT_EQ(e.line(), 3);
+  EXPECT_NE(e.reason().find("chi2 at the file's estimate is not finite"), std::string::npos) << e.what();
+}
+
+TEST(ExtremeValues, CoordinatesWhoseSquareOverflowsAreRejectedAtTheEdge) {
+  const InputError e = ReadError(ReadG2o, "c.g2o", kHugeCoordinates);
+  EXPECT_EQ(e.line(), 3);
+  EXPECT_NE(e.reason().find("error (1e+155, 0, 0)"), std::string::npos) << e.what();
+}
+
+TEST(ExtremeValues, TotalThatOverflowsIsRejectedWhereItDoes) {
+  // Each term is 1e308 (finite); their sum is not, from the second edge on.
+  const InputError e = ReadError(ReadG2o, "t.g2o",
+                                 "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\nVERTEX_SE2 2 2 0 0\n"
+                                 "EDGE_SE2 0 1 2 0 0 1e308 0 0 1 0 1\n"
+                                 "EDGE_SE2 1 2 2 0 0 1e308 0 0 1 0 1\n");
+  EXPECT_EQ(e.line(), 5);
+  EXPECT_NE(e.reason().find("overflows at this record"), std::string::npos) << e.what();
+}
+
+TEST(ExtremeValues, EveryFormatChecksItsOwnEstimate) {
+  EXPECT_EQ(
+      ReadError(ReadToro, "m.graph", "VERTEX2 0 0 0 0\nVERTEX2 1 1 0 0\nEDGE2 0 1 1e300 0 0 1 0 1 1 0 0\n")
+          .line(),
+      3);
+  // iSAM's estimate is its odometry: a huge odometry step is satisfied, a huge loop closure is not.
+  EXPECT_EQ(ReadError(ReadIsam, "m.isam",
+                      "ODOMETRY 0 1 1 0 0 1 0 0 1 0 1\nODOMETRY 1 2 1 0 0 1 0 0 1 0 1\n"
+                      "EDGE2 0 2 1e300 0 0 1 0 0 1 0 1\n")
+                .line(),
+            3);
+  // An edges-only g2o file: the estimate is composed along the spanning tree (0-1, 0-2), then checked.
+  EXPECT_EQ(ReadError(ReadG2o, "e.g2o",
+                      "EDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\nEDGE_SE2 0 2 1 0 0 1 0 0 1 0 1\n"
+                      "EDGE_SE2 1 2 1e300 0 0 1 0 0 1 0 1\n")
+                .line(),
+            3);
+}
+
+TEST(ExtremeValues, HugeInformationOnASatisfiedEdgeIsValid) {
+  std::istringstream in(kHugeInformation);
+  const Problem2D p = ReadG2o(in, "i.g2o");
+  EXPECT_EQ(Chi2(p), 0.0);
+}
+
+// Engines that do not yet carry an information ratio of 1e200 in double precision: sgd's preconditioner
+// sums cancel to zero (non-finite estimate, now an InputError), treemap's elimination finds the weak
+// direction rank-deficient. Skipped here, with the reason, until the engines handle it.
+const std::set<std::string> kKnownPoseGraphFailures = {"sgd", "treemap"};
+
+TEST(ExtremeValues, HugeInformationSolvesToAFiniteChi2WithEveryEngine) {
+  int solved = 0;
+  for (const EngineInfo& info : Engines()) {
+    for (const char* text : {kHugeInformation, kHugeInformationLandmarks}) {
+      std::istringstream in(text);
+      Problem2D p = ReadG2o(in, "i.g2o");
+      if (p.points.empty() ? !info.pose_graphs : !info.landmarks) continue;
+      if (p.points.empty() && kKnownPoseGraphFailures.count(info.name) != 0) continue;
+      SCOPED_TRACE(info.name + (p.points.empty() ? " on the pose graph" : " on the landmark problem"));
+      EngineOptions options;
+      StoppingRule stopping;
+      stopping.max_iterations = 20;
+      options.SetStopping(stopping);
+      const EngineSummary s = RunEngine(info.name, options, &p);
+      EXPECT_TRUE(std::isfinite(s.initial_chi2));
+      EXPECT_TRUE(std::isfinite(s.final_chi2));
+      EXPECT_EQ(s.final_chi2, Chi2(p));
+      ++solved;
+    }
+  }
+  EXPECT_EQ(solved, 7);  // ceres x2, gauss-seidel, mlr; sgd, treemap and ekf on the landmark problem
+}
+
+// The registry's own check: an engine whose arithmetic overflows ends with an InputError naming the file
+// and the engine, never a report with a NaN chi2 (sgd's known failure above is such an overflow).
+TEST(ExtremeValues, NonFiniteResultIsAnErrorNotAReport) {
+  std::istringstream in(kHugeInformation);
+  Problem2D p = ReadG2o(in, "i.g2o");
+  try {
+    RunEngine("sgd", EngineOptions{}, &p);
+    ADD_FAILURE() << "sgd returned a report";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), "i.g2o");
+    EXPECT_NE(e.reason().find("engine 'sgd' left pose"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ExtremeValues, KnownPoseGraphFailuresAreStillFailing) {
+  for (const std::string& name : kKnownPoseGraphFailures) {
+    std::istringstream in(kHugeInformation);
+    Problem2D p = ReadG2o(in, "i.g2o");
+    bool finite = false;
+    try {
+      finite = std::isfinite(RunEngine(name, EngineOptions{}, &p).final_chi2);
+    } catch (const std::exception& e) {
+      std::cout << name << ": " << e.what() << "\n";
+    }
+    if (finite) ADD_FAILURE() << name << " now solves the 1e200 file: move it out of kKnownPoseGraphFailures";
+  }
+  GTEST_SKIP() << "known: sgd and treemap fail on information 1e200 next to 1 (engine fixes pending)";
+}
+
+}  // namespace
+}  // namespace loopbench
