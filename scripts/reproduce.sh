@@ -103,7 +103,7 @@ treemap_building() {
   building ""
   local time=()
   [ "$quick" = yes ] && time=(--benchmark_min_time=0.01)
-  "$b/bench/treemap_building_benchmark" "${time[@]}" \
+  "$b/bench/treemap_building_benchmark" "${time[@]}" --benchmark_context=git_sha=$(git rev-parse HEAD) \
     --benchmark_out="$r/treemap_building/treemap_building_benchmark.json" --benchmark_out_format=json >/dev/null
 }
 laps() {
