@@ -158,7 +158,7 @@ target_link_libraries(treemap_building_laps_test PRIVATE loopbench::treemap_buil
 
 # The chart scripts (plots/charts), with Debian's python3 and python3-matplotlib; skipped without matplotlib.
 add_test(NAME Charts.Python COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/charts_test.py)
-set_tests_properties(Charts.Python PROPERTIES SKIP_RETURN_CODE 77 LABELS integration)
+set_tests_properties(Charts.Python PROPERTIES SKIP_RETURN_CODE 77 LABELS "integration;slow")
 
 # The million-landmark loop's quick mode (issue 5): treemap on 1 tower x 3 stories against Ceres on the same
 # linearisation and the nonlinear optimum; million_loop exits 4 when the check fails. About a minute in
