@@ -9,6 +9,7 @@ add_library(loopbench_core STATIC
   src/model/initialise.cc
   src/model/iterative.cc
   src/model/step.cc
+  src/model/quality.cc
   src/relax/gauss_seidel.cc
   src/relax/mlr.cc
   src/sgd/olson.cc

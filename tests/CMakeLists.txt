@@ -122,6 +122,7 @@ loopbench_test(treemap_backend_test loopbench::test_support)
 loopbench_test(treemap_driver_test loopbench::test_support)
 loopbench_test(ekf_test)
 loopbench_test(engine_registry_test)
+loopbench_test(quality_test)
 
 # The performance gate (scripts/bench_compare.py), with Debian's python3 and python3-scipy (setup.sh).
 add_test(NAME BenchCompare.Gate COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/bench_compare_test.py)

@@ -209,6 +209,23 @@ TEST(Cli, TreemapSolveWritesTheReportKeysAndAPerStepTrace) {
   EXPECT_EQ(RunCli("solve --engine sgd --window 2 --in " + world).exit_code, 2);
 }
 
+// --quality: the result and the input's estimate judged against the optimum of the same data. Treemap
+// with relinearisation passes ends at that optimum (its excess chi2 is ~0), dead reckoning far above it.
+TEST(Cli, QualityJudgesTheResultAndTheInputAgainstTheOptimum) {
+  const std::string dir = Temp("quality_world"), report = Temp("quality_report.json");
+  ASSERT_EQ(RunCli("generate small --poses 40 --landmarks 8 --seed 2 --out " + dir).exit_code, 0);
+  const Result r = RunCli("solve --engine treemap --relinearize 5 --quality --in " + dir + "/world.g2o --truth " +
+                          dir + "/truth.g2o --report " + report);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(Slurp(report)), &q = j["quality"];
+  EXPECT_EQ(q["engine"]["dof"], 3 * (j["poses"].get<int>() - 1) + 2 * j["points"].get<int>());
+  EXPECT_NEAR(q["engine"]["delta_chi2"].get<double>(), 0.0, 1e-6 * q["optimum"]["chi2_star"].get<double>());
+  EXPECT_GT(q["input_estimate"]["delta_chi2"].get<double>(), 1.0);
+  EXPECT_GT(q["input_estimate"]["rms_to_optimum_m"].get<double>(), q["engine"]["rms_to_optimum_m"].get<double>());
+  EXPECT_TRUE(q["engine"]["rms_to_truth_m"].is_number());
+  EXPECT_EQ(RunCli("solve --engine sgd --truth " + dir + "/truth.g2o --in " + dir + "/world.g2o").exit_code, 2);
+}
+
 // The EKF through the command: a landmark world driven once (no loop closures) solves; a pose graph with
 // loop closures, or an option it does not read, is a usage error.
 TEST(Cli, EkfSolvesAnOdometryLandmarkWorldAndRejectsLoops) {

@@ -37,6 +37,7 @@ struct SolveCommandOptions {
   int relinearize = 0;             // treemap: Gauss-Newton passes after the last step
   bool marginalize_poses = false;  // treemap: let joins drop old poses (the original's memory behaviour)
   bool polish = false;             // run ceres from the engine's result
+  bool quality = false;            // judge the map against the optimum of the same data (report "quality")
   std::string frames;              // iterative engines: write map frames (PNG) into this directory
   int every = 1;                   // a frame every this many iterations (and the last)
   std::string frames_truth;        // treemap frames: ground truth drawn underneath (same ids), optional

@@ -20,6 +20,7 @@ std::string JoinArgs(int argc, char** argv) {
 // also apply to --polish. Returns 0 or the exit code of a usage error.
 int CheckSolveOptions(const CLI::App& solve_cmd, const loopbench::cli::SolveCommandOptions& solve) {
   for (const char* option : {"--every", "--truth", "--plan"}) {
+    if (option == std::string("--truth") && solve.quality) continue;  // --quality compares with it too
     if (solve_cmd.count(option) > 0 && solve.frames.empty()) {
       std::cerr << "loopbench: usage error: " << option << " needs --frames\n";
       return 2;
@@ -31,7 +32,8 @@ int CheckSolveOptions(const CLI::App& solve_cmd, const loopbench::cli::SolveComm
       if (solve_cmd.count(option) == 0) continue;
       const auto& own = engine.options;
       const bool polish = solve.polish && (option == "--max-iterations" || option == "--threads");
-      if (polish || std::find(own.begin(), own.end(), option) != own.end()) continue;
+      const bool quality = solve.quality && option == "--truth";
+      if (polish || quality || std::find(own.begin(), own.end(), option) != own.end()) continue;
       std::cerr << "loopbench: usage error: " << option << " does not apply to --engine " << solve.engine
                 << (option == "--max-iterations" ? " without --polish" : "") << "\n";
       return 2;
@@ -104,6 +106,9 @@ int main(int argc, char** argv) {
   solve_cmd->add_flag("--marginalize-poses", solve.marginalize_poses,
                       "treemap, landmark files: let joins drop old poses (they keep their last estimate)");
   solve_cmd->add_flag("--polish", solve.polish, "Run Ceres from the engine's result");
+  solve_cmd->add_flag("--quality", solve.quality,
+                      "Judge the result against the optimum of the same data (Ceres to convergence): excess "
+                      "chi2 per estimated scalar and aligned RMS, for the result and the input's estimate");
   solve_cmd->add_option(
       "--frames", solve.frames,
       "Iterative engines, treemap: write map frames DIR/frame_00000.png, ... (loopbench video)");
@@ -111,7 +116,7 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   solve_cmd->add_option("--truth", solve.frames_truth,
-                        "treemap, with --frames: ground truth drawn underneath");
+                        "Ground truth (same ids): drawn under treemap's --frames; --quality's RMS to it");
   solve_cmd->add_option("--plan", solve.frames_plan,
                         "treemap, with --frames: floor-plan JSON drawn underneath");
   solve_cmd

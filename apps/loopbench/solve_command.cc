@@ -1,6 +1,7 @@
 // loopbench solve: optimise a graph with an engine of the registry (engine/registry.h) and write the report
 // JSON (the same keys for every engine).
 
+#include <algorithm>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -10,6 +11,7 @@
 #include "loopbench/engine/registry.h"
 #include "loopbench/experiments/map_snapshot.h"
 #include "loopbench/io/g2o.h"
+#include "loopbench/model/quality.h"
 #include "loopbench/plots/floor_plan.h"
 #include "loopbench/plots/frames.h"
 #include "loopbench/report/provenance.h"
@@ -128,6 +130,34 @@ void Prepare(const SolveCommandOptions& o, const EngineInfo& info, Problem2D* pr
   Initialise(init, problem);
 }
 
+// --quality: the optimum of the same data is Ceres to convergence from the engine's result and from the
+// input's estimate, whichever ends lower; both maps are judged against it (model/quality.h).
+nlohmann::json Quality(const SolveCommandOptions& o, const EngineOptions& options, const Problem2D& input,
+                       const Problem2D& result) {
+  EngineOptions ceres = options;
+  ceres.ceres.initialisations = {Initialisation::kFile};
+  ceres.ceres.max_iterations = std::max(o.max_iterations, 1000);
+  Problem2D from_result = result, from_input = input;
+  const EngineSummary a = RunEngine("ceres", ceres, &from_result);
+  const EngineSummary b = RunEngine("ceres", ceres, &from_input);
+  const bool result_lower = a.final_chi2 <= b.final_chi2;
+  const Problem2D& optimum = result_lower ? from_result : from_input;
+  const EngineSummary& best = result_lower ? a : b;
+  Problem2D truth;
+  if (!o.frames_truth.empty()) truth = ReadInput(o.frames_truth, o.format, {o.strict, o.quiet}, nullptr);
+  const Problem2D* t = o.frames_truth.empty() ? nullptr : &truth;
+  nlohmann::json q;
+  q["optimum"] = {{"chi2_star", best.final_chi2},
+                  {"from", result_lower ? "the engine's result" : "the input's estimate"},
+                  {"iterations", best.iterations},
+                  {"converged", best.converged},
+                  {"other_start_chi2", result_lower ? b.final_chi2 : a.final_chi2}};
+  q["engine"] = ToJson(CompareToOptimum(result, optimum, t));
+  q["input_estimate"] = ToJson(CompareToOptimum(input, optimum, t));
+  q["truth"] = o.frames_truth.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.frames_truth);
+  return q;
+}
+
 }  // namespace
 
 int RunSolve(const SolveCommandOptions& o) {
@@ -145,6 +175,7 @@ int RunSolve(const SolveCommandOptions& o) {
   }
   Progress("loopbench solve: " + o.in + ": " + std::to_string(problem.num_vertices()) + " vertices, " +
            std::to_string(problem.num_edges()) + " edges; " + o.engine + " from " + o.init);
+  const Problem2D input = o.quality ? problem : Problem2D{};  // the file's estimate, for --quality
   Prepare(o, *info, &problem);
 
   nlohmann::json frames;
@@ -167,6 +198,7 @@ int RunSolve(const SolveCommandOptions& o) {
     report["converged"] = polish.converged;
     report["engine_final_chi2"] = summary.final_chi2;
   }
+  if (o.quality) report["quality"] = Quality(o, options, input, problem);
   report["vertices"] = problem.num_vertices();
   report["edges"] = problem.num_edges();
   report["poses"] = problem.poses.size();

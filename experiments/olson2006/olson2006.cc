@@ -18,6 +18,7 @@
 #include "loopbench/io/format.h"
 #include "loopbench/model/chi2.h"
 #include "loopbench/model/input_error.h"
+#include "loopbench/model/quality.h"
 #include "loopbench/plots/frames.h"
 #include "loopbench/relax/gauss_seidel.h"
 #include "loopbench/relax/mlr.h"
@@ -39,25 +40,14 @@ struct Input {
   std::string path;  // empty when generated
 };
 
-// RMS position error after the best rigid alignment of the estimate onto the truth (2-D Procrustes).
+// RMS pose position error after the best rigid alignment of the estimate onto the truth (model/quality.h).
 double AlignedRmsError(const Problem2D& p, const std::vector<SE2>& truth) {
-  const size_t n = truth.size();
-  Vector2 ce = Vector2::Zero(), ct = Vector2::Zero();
-  for (size_t i = 0; i < n; ++i) ce += p.poses[i].estimate.translation(), ct += truth[i].translation();
-  ce /= static_cast<double>(n);
-  ct /= static_cast<double>(n);
-  double s = 0, c = 0;
-  for (size_t i = 0; i < n; ++i) {
-    const Vector2 a = p.poses[i].estimate.translation() - ce, b = truth[i].translation() - ct;
-    c += a.dot(b);
-    s += a.x() * b.y() - a.y() * b.x();
+  std::vector<Vector2> a, b;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    a.push_back(p.poses[i].estimate.translation());
+    b.push_back(truth[i].translation());
   }
-  const Matrix2 r = Rotation(std::atan2(s, c));
-  double sum = 0;
-  for (size_t i = 0; i < n; ++i) {
-    sum += (r * (p.poses[i].estimate.translation() - ce) + ct - truth[i].translation()).squaredNorm();
-  }
-  return std::sqrt(sum / static_cast<double>(n));
+  return AlignedRms(a, b);
 }
 
 // The next 1, 2 or 5 times a power of ten seconds after `t`.

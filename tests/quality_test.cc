@@ -1,0 +1,63 @@
+// Map quality against the optimum: the aligned RMS and the excess chi2 per estimated scalar.
+
+#include "loopbench/model/quality.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "loopbench/model/chi2.h"
+#include "test_problems.h"
+
+namespace loopbench {
+namespace {
+
+TEST(AlignedRms, IsZeroForARigidlyMovedCopyAndTheRmsOfWhatIsLeft) {
+  const std::vector<Vector2> a = {{0, 0}, {2, 0}, {2, 1}, {0, 1}};
+  std::vector<Vector2> moved;
+  const SE2 motion(3.0, -1.0, 0.7);
+  for (const Vector2& p : a) moved.push_back(TransformPoint(motion, p));
+  EXPECT_NEAR(AlignedRms(a, moved), 0.0, 1e-12);
+  // Opposite corners pushed apart by +-d along x: symmetric, so no rotation or shift helps; RMS = d / sqrt 2.
+  std::vector<Vector2> pushed = a;
+  const double d = 0.1;
+  pushed[0].x() -= d;
+  pushed[2].x() += d;
+  pushed[1].x() += d;
+  pushed[3].x() -= d;
+  EXPECT_GT(AlignedRms(a, pushed), 0.0);
+  EXPECT_NEAR(AlignedRms(pushed, pushed), 0.0, 1e-12);
+  EXPECT_THROW(AlignedRms(a, {}), std::invalid_argument);
+}
+
+TEST(CompareToOptimum, CountsTheExcessChi2PerEstimatedScalar) {
+  const Problem2D input = testing::SquareLoop(Vector3(0.2, 0.1, 0.05), testing::Anisotropic());
+  const Problem2D optimum = testing::CeresSolution(input);
+  const MapQuality at_optimum = CompareToOptimum(optimum, optimum);
+  EXPECT_EQ(at_optimum.delta_chi2, 0.0);
+  EXPECT_EQ(at_optimum.dof, 3 * 3);  // four poses, the first one fixed
+  EXPECT_NEAR(at_optimum.rms_to_optimum_m, 0.0, 1e-12);
+  EXPECT_TRUE(std::isnan(at_optimum.rms_to_truth_m));
+
+  const MapQuality start = CompareToOptimum(input, optimum, &input);
+  EXPECT_DOUBLE_EQ(start.chi2, Chi2(input));
+  EXPECT_DOUBLE_EQ(start.delta_chi2, Chi2(input) - Chi2(optimum));
+  EXPECT_GT(start.delta_chi2, 0.0);
+  EXPECT_DOUBLE_EQ(start.delta_chi2_per_dof, start.delta_chi2 / 9);
+  EXPECT_GT(start.rms_to_optimum_m, 0.0);
+  EXPECT_EQ(start.rms_to_truth_m, 0.0);
+  const nlohmann::json j = ToJson(at_optimum);
+  EXPECT_TRUE(j["rms_to_truth_m"].is_null());
+  EXPECT_EQ(j["dof"], 9);
+}
+
+TEST(CompareToOptimum, RejectsMapsOfDifferentProblems) {
+  const Problem2D square = testing::SquareLoop(Vector3::Zero(), Matrix3::Identity());
+  Problem2D fewer = square;
+  fewer.poses.pop_back();
+  EXPECT_THROW(CompareToOptimum(square, fewer), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace loopbench
