@@ -48,6 +48,7 @@ TEST(Provenance, RecordsBuildMachineDateAndInputHash) {
   EXPECT_EQ(p["seed"], 42u);
   EXPECT_EQ(p["git_sha"], GetBuildInfo().git_sha);
   EXPECT_FALSE(p["git_sha"].get<std::string>().empty());
+  EXPECT_EQ(p["clean_tree"].get<bool>(), p["git_sha"].get<std::string>().find("-dirty") == std::string::npos);
   EXPECT_FALSE(p["build_type"].get<std::string>().empty());
   EXPECT_FALSE(p["compiler"].get<std::string>().empty());
   EXPECT_FALSE(p["cpu_model"].get<std::string>().empty());

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "loopbench/experiments/run_support.h"
 #include "loopbench/plots/floor_plan.h"
 #include "loopbench/plots/frames.h"
 #include "loopbench/plots/osmesa_renderer.h"
@@ -90,7 +91,8 @@ void StartStory::Write(const std::string& dir, json* out) const {
     snapshots[name] = summary;
     json full = summary;
     full["landmarks_id_x_y_truex_truey"] = landmarks;
-    std::ofstream(dir + "/start_" + name + ".json") << full.dump() << "\n";
+    full["provenance"] = (*out)["provenance"];  // the run's, so that the file stands on its own
+    experiments::WriteJson(dir + "/start_" + name + ".json", full, -1);
   }
   (*out)["snapshots"] = snapshots;
 }

@@ -46,6 +46,9 @@ nlohmann::json CollectProvenance(const RunInputs& inputs) {
   nlohmann::json p;
   p["loopbench_version"] = build.version;
   p["git_sha"] = build.git_sha;
+  const std::string dirty = "-dirty";
+  p["clean_tree"] = !(build.git_sha.size() >= dirty.size() &&
+                      build.git_sha.compare(build.git_sha.size() - dirty.size(), dirty.size(), dirty) == 0);
   p["build_type"] = build.build_type;
   p["compiler"] = build.compiler;
   p["flags"] = build.flags;

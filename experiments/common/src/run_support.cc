@@ -43,10 +43,10 @@ void Progress(const std::string& program, const std::string& line) {
   if (isatty(STDERR_FILENO) && std::getenv("CI") == nullptr) std::cerr << program << ": " << line << "\n";
 }
 
-void WriteJson(const std::filesystem::path& path, const nlohmann::json& j) {
+void WriteJson(const std::filesystem::path& path, const nlohmann::json& j, int indent) {
   std::ofstream out(path);
   if (!out) throw InputError(path.string(), 0, "cannot open for writing");
-  out << j.dump(1) << "\n";
+  out << j.dump(indent) << "\n";
   if (!out) throw InputError(path.string(), 0, "write failed");
 }
 

@@ -18,8 +18,9 @@ double PeakRssMegabytes();
 double CurrentRssMegabytes();
 // "program: line" on stderr, only when stderr is a terminal and CI is not set.
 void Progress(const std::string& program, const std::string& line);
-// The JSON (indent 1) and a newline; throws InputError naming the path when it cannot be written.
-void WriteJson(const std::filesystem::path& path, const nlohmann::json& j);
+// The JSON (indented by `indent`, -1: on one line) and a newline; throws InputError naming the path when it
+// cannot be written.
+void WriteJson(const std::filesystem::path& path, const nlohmann::json& j, int indent = 1);
 // The value at a JSON pointer ("/a/b"), or null when there is none (summary tables of results).
 const nlohmann::json& JsonAt(const nlohmann::json& j, const char* pointer);
 
