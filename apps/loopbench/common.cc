@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <utility>
@@ -52,6 +53,12 @@ std::string SkippedRecordWarnings(const std::string& path, const ReadSummary& su
     text += "; --strict makes this an error\n";
   }
   return text;
+}
+
+void MakeOutputDirectory(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw InputError(dir, 0, "cannot create output directory: " + ec.message());
 }
 
 void WriteText(const std::string& path, const std::string& text) {

@@ -25,6 +25,8 @@ Problem2D ReadInput(const std::string& path, const std::string& format, const In
 //   loopbench; first at line 4); --strict makes this an error
 std::string SkippedRecordWarnings(const std::string& path, const ReadSummary& summary);
 
+// Creates the output directory (and its parents) when missing; throws InputError naming it when it cannot.
+void MakeOutputDirectory(const std::string& dir);
 
 // Writes `text` to `path`, or to stdout when path is empty; throws InputError when it cannot.
 void WriteText(const std::string& path, const std::string& text);

@@ -23,9 +23,7 @@ int RunGenerateSmall(const GenerateSmallCommandOptions& o) {
   options.seed = o.seed;
   if (std::string why; !options.IsValid(&why)) throw UsageError(why);
 
-  std::error_code ec;
-  std::filesystem::create_directories(o.out, ec);
-  if (ec) throw InputError(o.out, 0, "cannot create output directory: " + ec.message());
+  MakeOutputDirectory(o.out);
 
   SmallWorld world = GenerateSmallWorld(options);
   const std::string world_path = (std::filesystem::path(o.out) / "world.g2o").string();
@@ -68,9 +66,7 @@ int RunGenerateManhattan(const GenerateManhattanCommandOptions& o) {
   options.newer_first = o.newer_first;
   if (std::string why; !options.IsValid(&why)) throw UsageError(why);
 
-  std::error_code ec;
-  std::filesystem::create_directories(o.out, ec);
-  if (ec) throw InputError(o.out, 0, "cannot create output directory: " + ec.message());
+  MakeOutputDirectory(o.out);
 
   const ManhattanWorld world = GenerateManhattan(options);
   const std::string world_path = (std::filesystem::path(o.out) / "world.g2o").string();
@@ -101,9 +97,7 @@ int RunGenerateBuilding(const GenerateBuildingCommandOptions& o) {
   options.laps = o.laps;
   if (std::string why; !options.IsValid(&why)) throw UsageError(why);
 
-  std::error_code ec;
-  std::filesystem::create_directories(o.out, ec);
-  if (ec) throw InputError(o.out, 0, "cannot create output directory: " + ec.message());
+  MakeOutputDirectory(o.out);
 
   const BuildingWorld world = GenerateBuilding(options);
   const std::filesystem::path dir(o.out);

@@ -94,9 +94,7 @@ int RunGenerateMillion(const GenerateMillionCommandOptions& o) {
   options.stories = o.stories;
   if (std::string why; !options.IsValid(&why)) throw UsageError(why);
 
-  std::error_code ec;
-  std::filesystem::create_directories(o.out, ec);
-  if (ec) throw InputError(o.out, 0, "cannot create output directory: " + ec.message());
+  MakeOutputDirectory(o.out);
   const std::filesystem::path dir(o.out);
   const auto started = std::chrono::steady_clock::now();
 
