@@ -347,7 +347,11 @@ std::string Run(const Options& o) {
     r["provenance"] = CollectProvenance({in.path, in.seed, o.command_line});
     poor.push_back(r);
   }
-  experiments::WriteJson(dir / "poor_initial.json", {{"runs", poor}, {"options", ToJson(o)}});
+  // Each run's provenance names its input; the file's own block names the run as a whole.
+  experiments::WriteJson(dir / "poor_initial.json",
+                         {{"runs", poor},
+                          {"options", ToJson(o)},
+                          {"provenance", CollectProvenance({"", o.seed, o.command_line})}});
   if (o.scale_poses > 0) {
     json scale = Scale(o);
     md << "\nScale: " << scale["poses"].get<int>() << " poses, " << scale["constraints"].get<int>()
