@@ -64,14 +64,16 @@ bool RecordReader::Next(Record* record) {
     }
     record->line = line_;
     record->tokens.clear();
-    std::string_view rest(buffer_);
+    // One pass over the line; kWhitespace is ' ' and '\t' .. '\r'.
+    const auto space = [](char c) { return c == ' ' || (c >= '\t' && c <= '\r'); };
+    const char* p = buffer_.data();
+    const char* const end = p + buffer_.size();
     while (true) {
-      const std::size_t begin = rest.find_first_not_of(kWhitespace);
-      if (begin == std::string_view::npos || rest[begin] == '#') break;  // end of line or comment
-      rest.remove_prefix(begin);
-      const std::size_t end = std::min(rest.find_first_of(kWhitespace), rest.size());
-      record->tokens.emplace_back(rest.substr(0, end));
-      rest.remove_prefix(end);
+      while (p != end && space(*p)) ++p;
+      if (p == end || *p == '#') break;  // end of line or comment
+      const char* const begin = p;
+      while (p != end && !space(*p)) ++p;
+      record->tokens.emplace_back(begin, static_cast<std::size_t>(p - begin));
     }
     if (!record->tokens.empty()) return true;
   }

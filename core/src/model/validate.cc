@@ -33,11 +33,12 @@ std::string InformationFault(const Eigen::Matrix<double, N, N>& info) {
   return {};
 }
 
-// One edge's or observation's chi2 term, with what the message says about it.
+// One edge's (index < edges.size()) or observation's chi2 term; what the message says about it is only
+// written for the term that fails (formatting every term cost more than reading the file).
 struct Chi2Term {
   int line;
   double chi2;
-  std::string what;  // "edge from pose 0 to pose 1: error (1e+300, 0, 0)"
+  size_t index;  // edges first, then observations
 };
 
 template <int N>
@@ -56,19 +57,29 @@ std::vector<Chi2Term> Chi2Terms(const Problem2D& p) {
   terms.reserve(p.edges.size() + p.observations.size());
   for (const PoseEdge& e : p.edges) {
     const Vector3 r = PoseEdgeError(p.poses[e.from].estimate, p.poses[e.to].estimate, e.measurement);
-    terms.push_back({e.line, r.dot(e.information * r),
-                     "edge from pose " + std::to_string(p.poses[e.from].id) + " to pose " +
-                         std::to_string(p.poses[e.to].id) + ": error " + ErrorText<3>(r)});
+    terms.push_back({e.line, r.dot(e.information * r), terms.size()});
   }
   for (const Observation& o : p.observations) {
     const Vector2 r = ObservationError(p.poses[o.pose].estimate, p.points[o.point].estimate, o.measurement);
-    terms.push_back({o.line, r.dot(o.information * r),
-                     "observation of point " + std::to_string(p.points[o.point].id) + " from pose " +
-                         std::to_string(p.poses[o.pose].id) + ": error " + ErrorText<2>(r)});
+    terms.push_back({o.line, r.dot(o.information * r), terms.size()});
   }
   std::stable_sort(terms.begin(), terms.end(),
                    [](const Chi2Term& a, const Chi2Term& b) { return a.line < b.line; });
   return terms;
+}
+
+// "edge from pose 0 to pose 1: error (1e+300, 0, 0)"
+std::string Describe(const Problem2D& p, size_t index) {
+  if (index < p.edges.size()) {
+    const PoseEdge& e = p.edges[index];
+    const Vector3 r = PoseEdgeError(p.poses[e.from].estimate, p.poses[e.to].estimate, e.measurement);
+    return "edge from pose " + std::to_string(p.poses[e.from].id) + " to pose " +
+           std::to_string(p.poses[e.to].id) + ": error " + ErrorText<3>(r);
+  }
+  const Observation& o = p.observations[index - p.edges.size()];
+  const Vector2 r = ObservationError(p.poses[o.pose].estimate, p.points[o.point].estimate, o.measurement);
+  return "observation of point " + std::to_string(p.points[o.point].id) + " from pose " +
+         std::to_string(p.poses[o.pose].id) + ": error " + ErrorText<2>(r);
 }
 
 }  // namespace
@@ -78,13 +89,13 @@ void ValidateChi2(const Problem2D& p) {
   for (const Chi2Term& t : Chi2Terms(p)) {
     if (!std::isfinite(t.chi2)) {
       throw InputError(p.source, t.line,
-                       "chi2 at the file's estimate is not finite (" + t.what +
+                       "chi2 at the file's estimate is not finite (" + Describe(p, t.index) +
                            "): values this large overflow double precision");
     }
     total += t.chi2;
     if (!std::isfinite(total)) {
       throw InputError(p.source, t.line,
-                       "chi2 at the file's estimate overflows at this record (" + t.what +
+                       "chi2 at the file's estimate overflows at this record (" + Describe(p, t.index) +
                            "): values this large overflow double precision");
     }
   }
