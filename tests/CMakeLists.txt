@@ -138,13 +138,12 @@ loopbench_test(treemap_structure_test)
 
 # Video frames: the iteration observer, FrameWriter, and the --frames options of solve and olson2006.
 loopbench_test(frames_test)
-target_link_libraries(frames_test PRIVATE loopbench::plots PNG::PNG nlohmann_json::nlohmann_json)
-target_compile_definitions(frames_test PRIVATE LOOPBENCH_CLI="$<TARGET_FILE:loopbench>"
-                                               LOOPBENCH_OLSON2006="$<TARGET_FILE:olson2006>")
-add_dependencies(frames_test loopbench olson2006)
+target_link_libraries(frames_test PRIVATE loopbench::plots loopbench::olson2006 PNG::PNG nlohmann_json::nlohmann_json)
+target_compile_definitions(frames_test PRIVATE LOOPBENCH_CLI="$<TARGET_FILE:loopbench>")
+add_dependencies(frames_test loopbench)
 # Treemap's growing-map frames: the step observer, TreemapFrameWriter, solve and treemap_building --frames.
 loopbench_test(treemap_frames_test)
-target_link_libraries(treemap_frames_test PRIVATE loopbench::plots loopbench::experiments_common PNG::PNG
+target_link_libraries(treemap_frames_test PRIVATE loopbench::plots loopbench::experiments_common loopbench::treemap_building PNG::PNG
                                                   nlohmann_json::nlohmann_json)
 target_compile_definitions(treemap_frames_test PRIVATE LOOPBENCH_CLI="$<TARGET_FILE:loopbench>"
                                                        LOOPBENCH_TREEMAP_BUILDING="$<TARGET_FILE:treemap_building>")

@@ -22,6 +22,7 @@
 #include "loopbench/plots/scene.h"
 #include "loopbench/sgd/olson.h"
 #include "loopbench/sim/manhattan.h"
+#include "olson2006.h"
 #include "png_read_back.h"
 
 namespace loopbench {
@@ -216,13 +217,19 @@ TEST(FramesCli, SolveFrameOptionsAreUsageErrorsWhereTheyDoNotApply) {
   EXPECT_EQ(RunCommand(solve + " --engine sgd --iterations 1 --frames " + Temp("file") + "/sub"), 3);
 }
 
-TEST(FramesCli, Olson2006WritesSgdFramesOfTheGeneratedWorld) {
+TEST(Frames, Olson2006WritesSgdFramesOfTheGeneratedWorld) {
   SKIP_WITHOUT_RENDERER();
   const std::string dir = FreshDir("frames"), out = FreshDir("results");
-  ASSERT_EQ(
-      RunCommand(std::string(LOOPBENCH_OLSON2006) + " --poses 40 --seconds 0.001 --rotation-noise 0.1 " +
-                 "--poor-sgd-iterations 5 --frames " + dir + " --every 7 --out " + out),
-      0);
+  olson2006::Options o;
+  o.poses = 40;
+  o.seconds_per_engine = 0.001;
+  o.rotation_noise = {0.1};
+  o.poor_sgd_iterations = 5;
+  o.frames_dir = dir;
+  o.frames_every = 7;
+  o.out_dir = out;
+  ASSERT_TRUE(o.IsValid(nullptr));
+  olson2006::Run(o);
   std::ifstream in(out + "/comparison_manhattan40_seed1.json");
   const nlohmann::json c = nlohmann::json::parse(in);
   const int iterations = c["engines"]["sgd"]["iterations"].get<int>();

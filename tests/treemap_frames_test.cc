@@ -24,6 +24,7 @@
 #include "loopbench/sim/small_world.h"
 #include "loopbench/treemap/solve.h"
 #include "png_read_back.h"
+#include "treemap_building.h"
 
 namespace loopbench {
 namespace {
@@ -340,18 +341,28 @@ TEST(TreemapFramesCli, FrameOptionsAreUsageErrorsWhereTheyDoNotApply) {
             3);
 }
 
-TEST(TreemapFramesCli, TreemapBuildingWritesFramesPerVariant) {
+TEST(TreemapFrames, TreemapBuildingWritesFramesPerVariant) {
   SKIP_WITHOUT_RENDERER();
   const SmallWorld world = World();
   const std::string in = Temp("world.g2o"), truth = Temp("truth.g2o");
   WriteG2oFile(world.problem, in);
   WriteG2oFile(Truth(world), truth);
   const std::string frames = FreshDir("frames"), out = FreshDir("results");
-  ASSERT_EQ(RunCommand(std::string(LOOPBENCH_TREEMAP_BUILDING) + " --in " + in + " --truth " + truth +
-                       " --variants exact --repetitions 0 --no-optimum --no-cost-fit --relinearize 0 --out " +
-                       out + " --frames " + frames + " --every 20 --frame-size 128x96"),
-            0)
-      << ReadText(Temp("err"));
+  treemap_building::Options o;
+  o.in = in;
+  o.truth = truth;
+  o.variants = {"exact"};
+  o.repetitions = 0;
+  o.nonlinear_optimum = false;
+  o.fit_cost_model = false;
+  o.exact_relinearizations = 0;
+  o.out_dir = out;
+  o.frames_dir = frames;
+  o.frames_every = 20;
+  o.frame_width = 128;
+  o.frame_height = 96;
+  ASSERT_TRUE(o.IsValid(nullptr));
+  treemap_building::Run(o);
   const std::vector<Png> written = Frames(frames + "/exact");
   ASSERT_EQ(written.size(), 3u);  // steps 20, 40, 47
   for (const Png& f : written) {
@@ -362,7 +373,11 @@ TEST(TreemapFramesCli, TreemapBuildingWritesFramesPerVariant) {
   }
   std::ifstream r(out + "/exact.json");
   EXPECT_EQ(nlohmann::json::parse(r)["frames"]["written"], 3);
-  EXPECT_EQ(RunCommand(std::string(LOOPBENCH_TREEMAP_BUILDING) + " --every 3"), 2);  // needs --frames
+}
+
+// The command line's own rule (experiments/treemap_building/main.cc), so a subprocess.
+TEST(TreemapFramesCli, TreemapBuildingEveryNeedsFrames) {
+  EXPECT_EQ(RunCommand(std::string(LOOPBENCH_TREEMAP_BUILDING) + " --every 3"), 2);
 }
 
 }  // namespace
