@@ -15,7 +15,7 @@ set(LOOPBENCH_LABELS_frames_test "*Cli.*" integration)
 set(LOOPBENCH_LABELS_treemap_frames_test "*Cli.*" integration)
 set(LOOPBENCH_LABELS_million_world_test "MillionWorld.Cli*" integration)
 set(LOOPBENCH_LABELS_treemap_building_laps_test "*" integration)
-set(LOOPBENCH_LABELS_million_loop_json_test "*" integration)
+set(LOOPBENCH_LABELS_million_loop_json_test "MillionLoop.QuickMatchesCeres" integration+slow "*" integration)
 set(LOOPBENCH_LABELS_optima_test "*" integration)
 set(LOOPBENCH_LABELS_video_test "*" integration)
 
@@ -160,17 +160,13 @@ target_link_libraries(treemap_building_laps_test PRIVATE loopbench::treemap_buil
 add_test(NAME Charts.Python COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/charts_test.py)
 set_tests_properties(Charts.Python PROPERTIES SKIP_RETURN_CODE 77 LABELS "integration;slow")
 
-# The million-landmark loop's quick mode (issue 5): treemap on 1 tower x 3 stories against Ceres on the same
-# linearisation and the nonlinear optimum; million_loop exits 4 when the check fails. About a minute in
-# Release; not under the sanitizers (it parses nothing, and takes several minutes there).
-if(NOT LOOPBENCH_SANITIZE)
-  add_test(NAME MillionLoop.QuickMatchesCeres
-           COMMAND million_loop --quick --out ${CMAKE_CURRENT_BINARY_DIR}/million_loop_quick)
-  set_tests_properties(MillionLoop.QuickMatchesCeres PROPERTIES TIMEOUT 1200 LABELS "integration;slow")
-endif()
-# million_loop's JSON layout on one story (a few seconds).
+# million_loop's JSON layout on one story (a few seconds), and its quick mode against Ceres (about a minute
+# in Release; skipped under the sanitizers, where it takes several minutes and parses nothing).
 loopbench_test(million_loop_json_test)
 target_link_libraries(million_loop_json_test PRIVATE loopbench::million_loop)
+if(LOOPBENCH_SANITIZE)
+  target_compile_definitions(million_loop_json_test PRIVATE LOOPBENCH_SANITIZED=1)
+endif()
 add_test(NAME MillionLoop.RejectsBadOptions COMMAND million_loop --towers 0 --out ${CMAKE_CURRENT_BINARY_DIR}/x)
 set_tests_properties(MillionLoop.RejectsBadOptions PROPERTIES PASS_REGULAR_EXPRESSION "million_loop: towers must be"
                                                           LABELS integration)

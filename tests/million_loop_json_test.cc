@@ -47,5 +47,21 @@ TEST(MillionLoopJson, WritesOneColumnEntryPerBlock) {
   EXPECT_LE(slowest, r["totals"]["slowest_step_cpu_ms"].get<double>() + 1e-3);
 }
 
+// The quick mode (what scripts/run.sh runs): treemap on 1 tower x 3 stories against Ceres on the same
+// linearisation and against the nonlinear optimum; Run() reports whether the check passed.
+TEST(MillionLoop, QuickMatchesCeres) {
+#ifdef LOOPBENCH_SANITIZED
+  GTEST_SKIP() << "several minutes under the sanitizers; the Release run covers it";
+#endif
+  million_loop::Options o;
+  o.world.towers = 1;
+  o.world.stories = 3;
+  o.sparsify = true;
+  o.ceres_check = true;
+  o.out_dir = ::testing::TempDir() + "/million_loop_quick";
+  const million_loop::Result r = million_loop::Run(o);
+  EXPECT_TRUE(r.check_passed) << r.summary;
+}
+
 }  // namespace
 }  // namespace loopbench
