@@ -1,13 +1,12 @@
 // The engine registry: every engine through one interface, checked against Ceres' optimum of the same data.
 
-#include "loopbench/engine/registry.h"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
+#include "loopbench/engine/registry.h"
 #include "loopbench/model/chi2.h"
 #include "loopbench/sim/small_world.h"
 #include "test_problems.h"
@@ -25,9 +24,7 @@ Problem2D OdometryLandmarkWorld() {
   return GenerateSmallWorld(o).problem;
 }
 
-double CeresChi2(Problem2D problem) {
-  return RunEngine("ceres", EngineOptions{}, &problem).final_chi2;
-}
+double CeresChi2(Problem2D problem) { return RunEngine("ceres", EngineOptions{}, &problem).final_chi2; }
 
 TEST(EngineRegistry, ListsEveryEngineOnceWithItsOptions) {
   std::vector<std::string> names;

@@ -11,11 +11,12 @@
 #include <string>
 #include <unordered_map>
 
-#include "loopbench/experiments/run_support.h"
 #include "loopbench/ceres/ground_truth.h"
 #include "loopbench/ceres/linear_solve.h"
+#include "loopbench/experiments/run_support.h"
 #include "loopbench/geometry/angles.h"
 #include "loopbench/model/chi2.h"
+#include "loopbench/model/quality.h"
 
 namespace loopbench::treemap_building {
 namespace {
@@ -98,19 +99,9 @@ Difference AlignedPointDifference(const std::vector<Vector2>& estimate,
     if (Finite(estimate[i]) && Finite(reference[i])) e.push_back(estimate[i]), r.push_back(reference[i]);
   }
   if (e.empty()) return {};
-  Vector2 ce = Vector2::Zero(), cr = Vector2::Zero();
-  for (size_t i = 0; i < e.size(); ++i) ce += e[i], cr += r[i];
-  ce /= static_cast<double>(e.size());
-  cr /= static_cast<double>(e.size());
-  double s = 0, c = 0;
-  for (size_t i = 0; i < e.size(); ++i) {
-    const Vector2 a = e[i] - ce, b = r[i] - cr;
-    c += a.dot(b);
-    s += a.x() * b.y() - a.y() * b.x();
-  }
-  const Matrix2 rot = Rotation(std::atan2(s, c));
+  const SE2 motion = RigidAlignment(e, r);
   std::vector<Vector2> moved;
-  for (const Vector2& p : e) moved.push_back(rot * (p - ce) + cr);
+  for (const Vector2& p : e) moved.push_back(TransformPoint(motion, p));
   return PointDifference(moved, r);
 }
 

@@ -15,8 +15,9 @@ namespace {
 
 using nlohmann::json;
 
-const std::vector<std::string> kIterativeOptions = {"--init",  "--iterations", "--seconds", "--relative-decrease",
-                                                    "--trace", "--frames",     "--every",   "--polish"};
+const std::vector<std::string> kIterativeOptions = {
+    "--init",  "--iterations", "--seconds", "--relative-decrease",
+    "--trace", "--frames",     "--every",   "--polish"};
 
 std::vector<std::string> With(std::vector<std::string> base, std::initializer_list<const char*> more) {
   for (const char* m : more) base.push_back(m);
@@ -88,7 +89,8 @@ EngineSummary RunIterative(const std::string& name, const EngineOptions& o, Prob
       {"skipped_pairs", lumped.skipped_pairs},
       {"initial_chi2", s.initial_chi2},
       {"final_chi2", s.final_chi2},
-      {"rule", "each observer linked to the previous observer of the landmark; pairs sharing >= 2 landmarks"}};
+      {"rule",
+       "each observer linked to the previous observer of the landmark; pairs sharing >= 2 landmarks"}};
   s.initial_chi2 = initial_chi2;
   s.final_chi2 = Chi2(*problem);
   EngineSummary out = FromIterative(s, options);
@@ -99,8 +101,8 @@ EngineSummary RunIterative(const std::string& name, const EngineOptions& o, Prob
 
 EngineSummary RunTreemap(const TreemapSolveOptions& o, Problem2D* problem) {
   const TreemapSummary s = SolveTreemap(o, problem);
-  EngineSummary out = Summary("treemap", s.steps, s.seconds, s.initial_chi2, s.final_chi2, s.converged,
-                              ToJson(s), ToJson(o));
+  EngineSummary out =
+      Summary("treemap", s.steps, s.seconds, s.initial_chi2, s.final_chi2, s.converged, ToJson(s), ToJson(o));
   out.step_trace = std::move(out.details["trace"]);
   out.details.erase("trace");
   return out;
@@ -161,7 +163,8 @@ void CheckFinite(const EngineSummary& s, const Problem2D& problem) {
   if (!std::isfinite(s.initial_chi2)) fail("started from an estimate whose chi2 is not finite");
   for (const PoseVertex& v : problem.poses) {
     const Vector3 x(v.estimate.x(), v.estimate.y(), v.estimate.theta());
-    if (!x.array().isFinite().all()) fail("left pose " + std::to_string(v.id) + " with a non-finite estimate");
+    if (!x.array().isFinite().all())
+      fail("left pose " + std::to_string(v.id) + " with a non-finite estimate");
   }
   for (const PointVertex& v : problem.points) {
     if (!v.estimate.array().isFinite().all())
@@ -194,18 +197,28 @@ std::string EngineSummary::BriefReport() const {
 
 const std::vector<EngineInfo>& Engines() {
   static const std::vector<EngineInfo> engines = {
-      {"ceres", "Levenberg-Marquardt (Ceres, sparse Cholesky): the ground truth",
+      {"ceres",
+       "Levenberg-Marquardt (Ceres, sparse Cholesky): the ground truth",
        {"--init", "--max-iterations", "--threads"}},
       {"sgd", "Olson's stochastic gradient descent (landmarks lumped into pose-pose constraints)",
        With(kIterativeOptions, {"--order", "--seed"}), true, true, true},
       {"gauss-seidel", "Gauss-Seidel relaxation of the linearised system", kIterativeOptions, true, false},
       {"mlr", "multi-level relaxation (Frese, Larsson, Duckett)", kIterativeOptions, true, false},
-      {"treemap", "treemap (Frese 2006), fed the poses in id order as a robot would",
+      {"treemap",
+       "treemap (Frese 2006), fed the poses in id order as a robot would",
        {"--window", "--sparsify", "--relinearize", "--marginalize-poses", "--trace", "--frames", "--every",
         "--truth", "--plan", "--polish"},
-       true, true, true, true},
-      {"ekf", "extended Kalman filter over the current pose and every landmark (odometry only)",
-       {"--polish"}, false, true, true, true},
+       true,
+       true,
+       true,
+       true},
+      {"ekf",
+       "extended Kalman filter over the current pose and every landmark (odometry only)",
+       {"--polish"},
+       false,
+       true,
+       true,
+       true},
   };
   return engines;
 }

@@ -8,8 +8,9 @@
 
 namespace loopbench {
 
-double AlignedRms(const std::vector<Vector2>& a, const std::vector<Vector2>& b) {
-  if (a.size() != b.size() || a.empty()) throw std::invalid_argument("AlignedRms: maps of different sizes");
+SE2 RigidAlignment(const std::vector<Vector2>& a, const std::vector<Vector2>& b) {
+  if (a.size() != b.size() || a.empty())
+    throw std::invalid_argument("RigidAlignment: maps of different sizes");
   const double n = static_cast<double>(a.size());
   Vector2 ca = Vector2::Zero(), cb = Vector2::Zero();
   for (size_t i = 0; i < a.size(); ++i) ca += a[i], cb += b[i];
@@ -21,10 +22,15 @@ double AlignedRms(const std::vector<Vector2>& a, const std::vector<Vector2>& b) 
     c += p.dot(q);
     s += p.x() * q.y() - p.y() * q.x();
   }
-  const Matrix2 r = Rotation(std::atan2(s, c));
+  const double theta = std::atan2(s, c);
+  return SE2(cb - Rotation(theta) * ca, theta);  // T a = R (a - ca) + cb
+}
+
+double AlignedRms(const std::vector<Vector2>& a, const std::vector<Vector2>& b) {
+  const SE2 t = RigidAlignment(a, b);
   double sum = 0;
-  for (size_t i = 0; i < a.size(); ++i) sum += (r * (a[i] - ca) + cb - b[i]).squaredNorm();
-  return std::sqrt(sum / n);
+  for (size_t i = 0; i < a.size(); ++i) sum += (TransformPoint(t, a[i]) - b[i]).squaredNorm();
+  return std::sqrt(sum / static_cast<double>(a.size()));
 }
 
 std::vector<Vector2> Positions(const Problem2D& problem) {
@@ -62,7 +68,8 @@ nlohmann::json ToJson(const MapQuality& q) {
           {"dof", q.dof},
           {"delta_chi2_per_dof", q.delta_chi2_per_dof},
           {"rms_to_optimum_m", q.rms_to_optimum_m},
-          {"rms_to_truth_m", std::isnan(q.rms_to_truth_m) ? nlohmann::json(nullptr) : nlohmann::json(q.rms_to_truth_m)}};
+          {"rms_to_truth_m",
+           std::isnan(q.rms_to_truth_m) ? nlohmann::json(nullptr) : nlohmann::json(q.rms_to_truth_m)}};
 }
 
 }  // namespace loopbench

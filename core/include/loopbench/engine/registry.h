@@ -38,11 +38,11 @@ struct EngineSummary {
   double initial_chi2 = 0.0;  // at the estimate the engine started from
   double final_chi2 = 0.0;    // of the problem as the engine left it
   bool converged = false;
-  std::string stop_reason;         // iterative engines; empty otherwise
-  std::vector<TracePoint> trace;   // iterative engines: chi2 per iteration (of the lumped graph, see below)
-  nlohmann::json step_trace;       // treemap: one row per step (TreemapSummary's trace)
-  nlohmann::json details;          // the engine's Summary
-  nlohmann::json options;          // the options it ran with
+  std::string stop_reason;        // iterative engines; empty otherwise
+  std::vector<TracePoint> trace;  // iterative engines: chi2 per iteration (of the lumped graph, see below)
+  nlohmann::json step_trace;      // treemap: one row per step (TreemapSummary's trace)
+  nlohmann::json details;         // the engine's Summary
+  nlohmann::json options;         // the options it ran with
 
   std::string BriefReport() const;
 };
@@ -52,10 +52,10 @@ struct EngineInfo {
   std::string description;
   // Command-line options of `loopbench solve` this engine reads, besides --in/--out/--report/--format.
   std::vector<std::string> options;
-  bool pose_graphs = true;        // solves pose graphs (with loop closures)
-  bool landmarks = true;          // solves problems with point landmarks
-  bool single_pose_gauge = false; // needs exactly one fixed pose (no fixed points)
-  bool incremental = false;       // fed the problem step by step in pose id order (model/step.h)
+  bool pose_graphs = true;         // solves pose graphs (with loop closures)
+  bool landmarks = true;           // solves problems with point landmarks
+  bool single_pose_gauge = false;  // needs exactly one fixed pose (no fixed points)
+  bool incremental = false;        // fed the problem step by step in pose id order (model/step.h)
 };
 
 // Every engine, in a fixed order: ceres, sgd, gauss-seidel, mlr, treemap, ekf.

@@ -23,8 +23,9 @@ struct MapQuality {
   double rms_to_truth_m = std::numeric_limits<double>::quiet_NaN();  // NaN without a truth
 };
 
-// The best rigid 2-D alignment of `a` onto `b` (Procrustes, no scale) and the RMS distance it leaves.
-// Throws std::invalid_argument when the sizes differ or both are empty.
+// The rigid motion T that minimises sum |T a_i - b_i|^2 (2-D Procrustes, no scale), and the RMS distance it
+// leaves. Both throw std::invalid_argument when the sizes differ or both are empty.
+SE2 RigidAlignment(const std::vector<Vector2>& a, const std::vector<Vector2>& b);
 double AlignedRms(const std::vector<Vector2>& a, const std::vector<Vector2>& b);
 
 // Every pose position, then every point, by index.

@@ -59,9 +59,9 @@ class ProblemStepSource : public StepSource {
 
  private:
   const Problem2D& problem_;
-  std::vector<int> order_;                     // rank -> pose index
-  std::vector<std::vector<int>> edges_;        // rank -> edge indices
-  std::vector<std::vector<int>> observations_; // rank -> observation indices
+  std::vector<int> order_;                      // rank -> pose index
+  std::vector<std::vector<int>> edges_;         // rank -> edge indices
+  std::vector<std::vector<int>> observations_;  // rank -> observation indices
   bool odometry_only_ = true;
   size_t next_ = 0;
 };
