@@ -109,9 +109,7 @@ class TreemapStructure : public ::testing::TestWithParam<std::uint64_t> {};
 TEST_P(TreemapStructure, MatchesTheEquivalentDenseProblemAfterMovesJoinsAndSparsification) {
   const int n = 30;
   std::mt19937_64 rng(GetParam());
-  TreemapOptions options;
-  options.max_join_variables = 8;
-  Treemap t(options);
+  Treemap t;
   std::map<int, TreemapLeaf> reference;  // by treemap leaf id while pristine; joined ones under -1, -2, ...
   std::vector<TreemapLeaf> frozen;       // originals whose treemap leaf was joined or sparsified
   std::set<int> dead;                    // variables dropped by a join or split by sparsification
@@ -163,6 +161,7 @@ TEST_P(TreemapStructure, MatchesTheEquivalentDenseProblemAfterMovesJoinsAndSpars
     }
   };
   for (int op = 0; op < 160; ++op) {
+    settle();
     std::vector<int> pristine;
     for (const auto& [id, leaf] : reference) pristine.push_back(id);
     const int kind = pristine.empty() ? 0 : static_cast<int>(rng() % 12);
@@ -334,13 +333,12 @@ TEST(TreemapOptimizer, KeepsARobotRunShallowAndCheap) {
   for (Eigen::Index v = 0; v < xa.size(); ++v) ASSERT_NEAR(xa[v], xb[v], 1e-8 * (1.0 + std::abs(xa[v])));
 }
 
-// Two leaves sharing an old pose are joined only when the joined leaf stays within the bound, counting the
-// variables each leaf eliminates itself: with those left out, leaves used to snowball past 100 variables.
-TEST(TreemapOptimizer, JoinsOnlyLeavesThatStayWithinTheBound) {
-  auto joins = [](std::vector<int> private_a, std::vector<int> private_b) {
+// Two leaves sharing an old pose are joined only when the joined leaf is cheaper than the node over them,
+// counting the variables each leaf eliminates itself: with those left out, leaves used to snowball past 100
+// variables. join_factor prices the joined leaf; `join` off leaves joins to JoinSubtree().
+TEST(TreemapOptimizer, JoinsLeavesOnlyWhenTheJoinedLeafIsCheaper) {
+  auto joins = [](std::vector<int> private_a, std::vector<int> private_b, TreemapOptions options) {
     std::mt19937_64 rng(3);
-    TreemapOptions options;
-    options.max_join_variables = 4;
     Treemap t(options);
     for (int v : {0, 1, 2}) t.SetMarginalizable(v);  // the shared pose
     private_a.insert(private_a.begin(), {0, 1, 2});
@@ -349,11 +347,22 @@ TEST(TreemapOptimizer, JoinsOnlyLeavesThatStayWithinTheBound) {
     t.AddLeaf(RandomLeaf(private_b, static_cast<int>(private_b.size()) + 1, rng));  // Optimize() runs
     return std::make_pair(t.stats().joins, t.leaf_count());
   };
-  // Joined: 2 + 2 landmark variables, within max_join_variables = 4.
-  EXPECT_EQ(joins({10, 11}, {20, 21}), std::make_pair(std::int64_t{1}, 1));
-  // Not joined: 6 + 6 private variables make a 12-variable leaf, more than 4 and than either leaf's 9,
-  // although the parent stacks only the 3 shared ones (all dropped).
-  EXPECT_EQ(joins({10, 11, 12, 13, 14, 15}, {20, 21, 22, 23, 24, 25}), std::make_pair(std::int64_t{0}, 2));
+  const TreemapOptions defaults;
+  const TreemapCostModel& c = defaults.cost;
+  // Joined: 2 + 2 landmark variables, c(4) against c(3) + c(5) for the node over the two leaves.
+  ASSERT_LT(c(4), c(3) + c(5));
+  EXPECT_EQ(joins({10, 11}, {20, 21}, defaults), std::make_pair(std::int64_t{1}, 1));
+  // Not joined: 6 + 6 private variables make a 12-variable leaf, dearer than c(3) + c(9), although the
+  // node stacks only the 3 shared ones (all dropped).
+  ASSERT_GT(c(12), c(3) + c(9));
+  EXPECT_EQ(joins({10, 11, 12, 13, 14, 15}, {20, 21, 22, 23, 24, 25}, defaults),
+            std::make_pair(std::int64_t{0}, 2));
+  TreemapOptions dear = defaults;
+  dear.join_factor = (c(3) + c(5)) / c(4) * 1.01;
+  EXPECT_EQ(joins({10, 11}, {20, 21}, dear), std::make_pair(std::int64_t{0}, 2));
+  TreemapOptions off = defaults;
+  off.join = false;
+  EXPECT_EQ(joins({10, 11}, {20, 21}, off), std::make_pair(std::int64_t{0}, 2));
 }
 
 TEST(TreemapCostModel, FitRecoversAKnownCubic) {

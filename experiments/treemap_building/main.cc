@@ -26,6 +26,9 @@ int main(int argc, char** argv) {
   app.add_option("--truth", o.truth, "Its ground truth (same vertices, true estimates)");
   app.add_option("--out", o.out_dir, "Output directory")->capture_default_str();
   app.add_option("--window", o.window, "Relinearised leaves")->capture_default_str();
+  app.add_option("--join-factor", o.join_factor,
+                 "Price of a leaf the optimiser would join, relative to the cost model (0: no joins)")
+      ->capture_default_str();
   app.add_option("--sparsification-distance", o.sparsification_distance,
                  "Path length (m) behind the robot before a pose may be sparsified")
       ->capture_default_str();

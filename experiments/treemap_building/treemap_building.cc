@@ -101,6 +101,7 @@ bool Options::IsValid(std::string* error) const {
     return fail("frame width and height must be even and in 16..16384");
   if (window < 0) return fail("window must be >= 0");
   if (!(sparsification_distance >= 0)) return fail("sparsification_distance must be >= 0");
+  if (!(join_factor >= 0)) return fail("join_factor must be >= 0");
   if (!(first_pose_variance > 0)) return fail("first_pose_variance must be > 0");
   if (repetitions < 0) return fail("repetitions must be >= 0");
   if (exact_relinearizations < 0) return fail("exact_relinearizations must be >= 0");
@@ -131,6 +132,7 @@ json ToJson(const Options& o) {
           {"out_dir", o.out_dir},
           {"window", o.window},
           {"sparsification_distance", o.sparsification_distance},
+          {"join_factor", o.join_factor},
           {"first_pose_variance", o.first_pose_variance},
           {"repetitions", o.repetitions},
           {"exact_relinearizations", o.exact_relinearizations},

@@ -34,6 +34,8 @@ Slam2DOptions DriverOptions(const VariantSpec& v, const Options& o) {
   d.marginalize_poses = !v.keep_poses;
   d.sparsify = v.sparsify;
   d.sparsification_distance = o.sparsification_distance;
+  d.backend.join = o.join_factor > 0;
+  if (o.join_factor > 0) d.backend.join_factor = o.join_factor;
   d.first_pose_covariance = o.first_pose_variance * Matrix3::Identity();
   return d;
 }

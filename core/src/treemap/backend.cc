@@ -29,11 +29,6 @@ std::vector<int> Sorted(std::vector<int> v) {
   return v;
 }
 
-int PassedCount(const std::vector<std::pair<int, int>>& passed, int variable) {
-  auto it = std::lower_bound(passed.begin(), passed.end(), std::make_pair(variable, 0));
-  return it != passed.end() && it->first == variable ? it->second : 0;
-}
-
 }  // namespace
 
 int Treemap::Impl::NewNode() {
@@ -171,12 +166,13 @@ void Treemap::Impl::ChangeVariables(int leaf_node, const std::vector<int>& old_v
   Invalidate(leaf_node);
 }
 
-int Treemap::Impl::AddLeaf(TreemapLeaf leaf) {
+int Treemap::Impl::AddLeaf(TreemapLeaf leaf, bool integrable) {
   CheckLeaf(leaf);
   const int node = NewNode();
   const int id = static_cast<int>(leaf_node_.size());
   leaf_node_.push_back(node);
   nodes_[node].leaf_id = id;
+  nodes_[node].integrable = integrable;
   const std::vector<int> variables = leaf.variables;
   nodes_[node].leaf = std::move(leaf);
   Insert(node);

@@ -5,9 +5,11 @@
 // name here (backend_public.cc); backend.h documents them. Only core/src/treemap/backend*.cc include this.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -15,13 +17,19 @@
 
 namespace loopbench {
 
+// The leaf count a passed list (sorted by variable) gives a variable; 0 when it does not pass it.
+inline int PassedCount(const std::vector<std::pair<int, int>>& passed, int variable) {
+  auto it = std::lower_bound(passed.begin(), passed.end(), std::make_pair(variable, 0));
+  return it != passed.end() && it->first == variable ? it->second : 0;
+}
+
 class Treemap::Impl {
  public:
   // owner: the Treemap handed to Options::sparsification (kept current by Treemap's copies and moves).
   Impl(const TreemapOptions& options, Treemap* owner) : options_(options), owner_(owner) {}
   void set_owner(Treemap* owner) { owner_ = owner; }
 
-  int AddLeaf(TreemapLeaf leaf);
+  int AddLeaf(TreemapLeaf leaf, bool integrable);
   void UpdateLeaf(int id, TreemapLeaf leaf);
   void RemoveLeaf(int id);
   void SetMarginalizable(int variable);
@@ -92,6 +100,11 @@ class Treemap::Impl {
   struct Move {
     int s, p, sib, side_s, grand, side_p;
   };
+  // Leaf s joined with leaf d, and the worst-case cost that gives.
+  struct Candidate {
+    int s = -1, d = -1;
+    double cost = std::numeric_limits<double>::infinity();
+  };
 
   int NewNode();
   void FreeNode(int node);
@@ -109,12 +122,18 @@ class Treemap::Impl {
   void UndoMove(const Move& m);
   void Link(int parent, int side, int child);
   void AddLeafCount(int from, int delta);
-  double TryMove(int s, int d, int lca);
+  double TryMove(int s, int d, int lca, double* join_cost = nullptr);
   void RefreshListsSaving();
   void RestoreLists();
-  bool BestMove(int lca, int* s, int* d, double* cost);
+  bool BestMove(int lca, int* s, int* d, double* cost, Candidate* join);
   void PlaceNewLeaf(int leaf_node);
   bool KlRun(int lca);
+  bool Joinable(int a, int b) const;
+  double JoinedLeafCost(int node) const;
+  double WorstCostWith(int node, double worst, int top) const;
+  std::vector<int> JoinPartners(int s) const;
+  double JoinGain(int s, int d);
+  void JoinLeaves(int s, int d);
   bool TryJoin(int node);
   int ReplaceByLeaf(int node, TreemapLeaf leaf);
   void Enqueue(int node);

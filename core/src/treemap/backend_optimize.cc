@@ -1,5 +1,6 @@
 // The treemap backend's HTP optimiser (docs/treemap.md §1.7, §1.8): insertion, Kernighan-Lin runs of
-// subtree moves, and the joins it makes by itself. Joining and sparsification proper live in backend_join.cc.
+// subtree moves, with the joins weighed among the moves (backend_join_search.cc). Joining and sparsification
+// proper live in backend_join.cc.
 // Moves are evaluated for real and undone exactly (MoveSubtree, RefreshLists, UndoMove: lists and costs
 // only, no floating point), so cached factors stay valid; a KL run that keeps moves invalidates the factors
 // of exactly the nodes whose lists it recomputed. The candidate moves and why: docs/treemap.md §1.8.
@@ -46,6 +47,8 @@ void Treemap::Impl::SetIntegrable(int leaf_id, bool integrable) {
   const int node = LeafNode(leaf_id);
   if (node < 0) throw std::out_of_range("treemap: no leaf " + std::to_string(leaf_id));
   nodes_[node].integrable = integrable;
+  // A leaf leaving the window may now be joined: its parent's next run weighs that (TryJoin).
+  if (integrable && nodes_[node].parent >= 0) Enqueue(nodes_[node].parent);
 }
 
 double Treemap::Impl::WorstCaseCost(int node) const {
@@ -157,18 +160,24 @@ void Treemap::Impl::RestoreLists() {
   RefreshLists();  // anything the undo dirtied that the move had not (none, by construction)
 }
 
-// The worst-case cost of `lca` if s moved above d (the tree is left as it was).
-double Treemap::Impl::TryMove(int s, int d, int lca) {
+// The worst-case cost of `lca` if s moved above d (the tree is left as it was); with join_cost, also the
+// cost if s were then joined with d (infinite when they cannot be joined).
+double Treemap::Impl::TryMove(int s, int d, int lca, double* join_cost) {
   const Move m = MoveSubtree(s, d);
   RefreshListsSaving();
   const double cost = nodes_[lca].worst_cost;
+  if (join_cost != nullptr) {
+    *join_cost = Joinable(s, d) ? WorstCostWith(m.p, JoinedLeafCost(m.p), lca)
+                                : std::numeric_limits<double>::infinity();
+  }
   UndoMove(m);
   RestoreLists();
   return cost;
 }
 
-// The best move inside lca's subtree (§1.8); false when there is no candidate at all.
-bool Treemap::Impl::BestMove(int lca, int* best_s, int* best_d, double* best_cost) {
+// The best move inside lca's subtree (§1.8), and the best join of two leaves among the same candidates
+// (join->s < 0 when none); false when there is no candidate at all.
+bool Treemap::Impl::BestMove(int lca, int* best_s, int* best_d, double* best_cost, Candidate* join) {
   std::vector<int> subtrees;
   // lca's worst path: descend into the child with the larger worst-case cost.
   for (int n = lca, depth = 0; !nodes_[n].IsLeaf() && depth <= kSubtreeDepth; ++depth) {
@@ -182,6 +191,7 @@ bool Treemap::Impl::BestMove(int lca, int* best_s, int* best_d, double* best_cos
   }
   bool found = false;
   *best_cost = std::numeric_limits<double>::infinity();
+  *join = Candidate{};
   for (int s : subtrees) {
     if (nodes_[s].locked || nodes_[s].passed.empty()) continue;
     // The side of lca that s is on; destinations come from the other side.
@@ -192,11 +202,13 @@ bool Treemap::Impl::BestMove(int lca, int* best_s, int* best_d, double* best_cos
     for (int d = l.child[0] == top ? l.child[1] : l.child[0]; d >= 0 && depth++ < kDestinationDepth;) {
       if (SharedCount(nodes_[d].passed, nodes_[s].passed) == 0) break;
       if (!nodes_[d].locked) {
-        const double cost = TryMove(s, d, lca);
+        double join_cost = 0.0;
+        const double cost = TryMove(s, d, lca, &join_cost);
         if (cost < *best_cost) {
           *best_cost = cost, *best_s = s, *best_d = d;
           found = true;
         }
+        if (join_cost < join->cost) *join = {s, d, join_cost};
       }
       if (nodes_[d].IsLeaf()) break;
       const Node& dn = nodes_[d];
@@ -216,15 +228,20 @@ void Treemap::Impl::PlaceNewLeaf(int leaf) {
   evaluating_ = true;
   double best = nodes_[root_].worst_cost;
   int best_d = -1;
+  bool join = false;
   for (int d = old_root; d >= 0;) {
     if (SharedCount(nodes_[d].passed, nodes_[leaf].passed) == 0) break;
     if (d != old_root) {
       const Move m = MoveSubtree(leaf, d);
       RefreshListsSaving();
       const double cost = nodes_[root_].worst_cost;
+      // A join is priced at the root too; a tie goes to the move, which can still be undone.
+      const double join_cost = Joinable(leaf, d) ? WorstCostWith(m.p, JoinedLeafCost(m.p), root_)
+                                                 : std::numeric_limits<double>::infinity();
       UndoMove(m);
       RestoreLists();
-      if (cost < best - kEpsilon) best = cost, best_d = d;
+      if (cost < best - kEpsilon) best = cost, best_d = d, join = false;
+      if (join_cost < best - kEpsilon) best = join_cost, best_d = d, join = true;
     }
     if (nodes_[d].IsLeaf()) break;
     const Node& dn = nodes_[d];
@@ -234,6 +251,10 @@ void Treemap::Impl::PlaceNewLeaf(int leaf) {
   }
   evaluating_ = false;
   if (best_d < 0) return;
+  if (join) {
+    JoinLeaves(leaf, best_d);
+    return;
+  }
   const Move m = MoveSubtree(leaf, best_d);
   Invalidate(m.p);
   if (m.grand >= 0) Invalidate(m.grand);
@@ -249,11 +270,17 @@ bool Treemap::Impl::KlRun(int lca) {
   std::vector<Move> kept;
   std::vector<int> touched;
   bool improved = false;
+  Candidate join;  // taken only if it improves on the start, since it cannot be undone
   evaluating_ = true;
   for (int unsuccessful = 0;;) {
     int s = -1, d = -1;
     double cost = 0.0;
-    if (!BestMove(lca, &s, &d, &cost)) break;
+    if (!BestMove(lca, &s, &d, &cost, &join)) break;
+    if (join.s >= 0 && join.cost < start - kEpsilon && join.cost <= cost) {
+      improved = true;
+      break;
+    }
+    join = Candidate{};
     recording_ = true;
     touched_.clear();
     kept.push_back(MoveSubtree(s, d));
@@ -280,32 +307,7 @@ bool Treemap::Impl::KlRun(int lca) {
   for (int n : touched) Invalidate(n);
   RefreshLists();
   moves_ += static_cast<std::int64_t>(kept.size());
-  return true;
-}
-
-// The join the optimiser makes by itself: two integrable sibling leaves that share a marginalisable
-// variable nobody else uses (an old pose between its two odometry leaves), when the joined leaf holds at
-// most max(max_join_variables, the larger leaf's count) variables. The joined leaf holds the parent's
-// stacked variables less the dropped ones, plus the variables each leaf eliminates itself (seen by no
-// other leaf) that are not dropped. Those private variables are easy to miss: with the parent's stack
-// alone as the measure, leaves grew a few private landmarks per join, into leaves of over 100 variables
-// whose landmarks, once seen again, are all passed up (the million loop's 0.56 -> 1.29 ms worst-case
-// cost jump at step 432,399 was such a leaf: 109 variables).
-bool Treemap::Impl::TryJoin(int node) {
-  const Node& n = nodes_[node];
-  if (n.IsLeaf()) return false;
-  int larger = 0;
-  int joined = n.stacked_variables;
-  for (int c : n.child) {
-    if (!nodes_[c].IsLeaf() || !nodes_[c].integrable) return false;
-    larger = std::max(larger, static_cast<int>(nodes_[c].leaf.variables.size()));
-    for (int v : nodes_[c].eliminated) joined += marginalizable_[v] ? 0 : 1;
-  }
-  int dropped = 0;
-  for (int v : n.eliminated) dropped += marginalizable_[v];
-  joined -= dropped;
-  if (dropped == 0 || joined > std::max(larger, options_.max_join_variables)) return false;
-  JoinSubtree(node);
+  if (join.s >= 0) JoinLeaves(join.s, join.d);
   return true;
 }
 

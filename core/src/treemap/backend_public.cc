@@ -32,7 +32,7 @@ Treemap& Treemap::operator=(Treemap&& other) noexcept {
   return *this;
 }
 
-int Treemap::AddLeaf(TreemapLeaf leaf) { return impl_->AddLeaf(std::move(leaf)); }
+int Treemap::AddLeaf(TreemapLeaf leaf, bool integrable) { return impl_->AddLeaf(std::move(leaf), integrable); }
 void Treemap::UpdateLeaf(int id, TreemapLeaf leaf) { impl_->UpdateLeaf(id, std::move(leaf)); }
 void Treemap::RemoveLeaf(int id) { impl_->RemoveLeaf(id); }
 void Treemap::SetMarginalizable(int variable) { impl_->SetMarginalizable(variable); }

@@ -48,6 +48,8 @@ Slam2DDriver::Slam2DDriver(const Slam2DOptions& options)
         TreemapOptions backend = options_.backend;
         backend.optimize = false;  // Step() calls Optimize() itself, inside the timed bookkeeping
         backend.sparsification = nullptr;
+        // Joins drop nothing when no pose may go, and a joined leaf can no longer be relinearised.
+        backend.join = backend.join && options_.marginalize_poses;
         if (options_.sparsify) {
           backend.sparsification = [this](Treemap&, const std::vector<int>& candidates) {
             OnSparsificationCandidates(candidates);
@@ -135,12 +137,9 @@ const Slam2DStepRecord& Slam2DDriver::Step(const loopbench::Step& step) {
   }
 
   RawLeaf raw{step.pose, counts_.steps == 0, step.first_pose, step.links, step.observations};
-  const int id = treemap_.AddLeaf(Linearize(raw));
+  const int id = treemap_.AddLeaf(Linearize(raw), options_.window == 0);
   if (options_.window > 0 || options_.keep_measurements) raw_.emplace(id, std::move(raw));
-  if (options_.window > 0) {
-    treemap_.SetIntegrable(id, false);
-    window_.push_back(id);
-  }
+  if (options_.window > 0) window_.push_back(id);
   while (static_cast<int>(window_.size()) > options_.window) {
     treemap_.SetIntegrable(window_.front(), true);
     if (!options_.keep_measurements) raw_.erase(window_.front());

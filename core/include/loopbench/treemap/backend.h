@@ -51,11 +51,12 @@ struct TreemapOptions {
   // Optimize(): keep running KL runs while the modelled cost spent in this call stays below
   // budget_factor x the root's worst-case cost (§1.8, optimizeFullRuns).
   double budget_factor = 2.0;
-  // The optimiser joins two integrable sibling leaves that share a marginalisable variable nobody else
-  // uses only when the joined leaf stacks at most max(this, the larger of the two) variables: a join
-  // always lowers the cost model locally, so without a bound consecutive steps would snowball into one
-  // leaf holding every landmark (our rule; the original weighs joins inside its move search, §1.8-§1.9).
-  int max_join_variables = 20;
+  // The optimiser weighs joining two integrable leaves (a leaf with its sibling, or with a leaf elsewhere
+  // that shares a variable, moved beside it) like a move, and takes a join only when it lowers the
+  // worst-case cost (§1.9a). The joined leaf is priced at join_factor x the cost model of its variables
+  // (the original's JOINFACTOR); above 1 joins are rarer. Off: leaves are joined only by JoinSubtree().
+  bool join = true;
+  double join_factor = 1.0;
   // Called at the end of Optimize() with the variables eliminated at the nodes the optimiser finished
   // with in that call (IS_OPTIMIZED, §1.10); the driver may call SparsifyOut() on some of them.
   std::function<void(Treemap&, const std::vector<int>& candidates)> sparsification;
@@ -89,8 +90,9 @@ class Treemap {
   Treemap(Treemap&& other) noexcept;
   Treemap& operator=(Treemap&& other) noexcept;
 
-  // Returns the leaf id (ids are never reused). Throws std::invalid_argument on a malformed leaf.
-  int AddLeaf(TreemapLeaf leaf);
+  // Returns the leaf id (ids are never reused). Throws std::invalid_argument on a malformed leaf. A leaf
+  // added integrable may be joined at once, while it is placed: its id is then gone on return.
+  int AddLeaf(TreemapLeaf leaf, bool integrable = true);
   // Replaces a leaf's rows and variables in place (relinearisation). Throws std::out_of_range on an
   // unknown id, std::invalid_argument on a malformed leaf.
   void UpdateLeaf(int id, TreemapLeaf leaf);

@@ -25,7 +25,8 @@ namespace loopbench {
 
 struct Slam2DOptions {
   // The backend's options. The driver calls Optimize() itself (see `optimize`) and installs its own
-  // sparsification hook, so backend.optimize and backend.sparsification are ignored.
+  // sparsification hook, so backend.optimize and backend.sparsification are ignored; backend.join holds
+  // only with marginalize_poses.
   TreemapOptions backend;
   bool optimize = true;  // Treemap::Optimize() after every AddLeaf (part of the step's bookkeeping)
   // Prior on the first pose (the 1 M test's diag(1e-4, 1e-4, 1e-4)).
