@@ -6,6 +6,7 @@ option(BUILD_TESTING "Build the GoogleTest suite" ON)
 option(LOOPBENCH_BUILD_BENCHMARKS "Build the Google Benchmark suite" ON)
 option(LOOPBENCH_SANITIZE "Build everything with AddressSanitizer + UBSan" OFF)
 option(LOOPBENCH_WERROR "Treat warnings as errors" OFF)
+option(LOOPBENCH_FUZZ "Build the libFuzzer targets in fuzz/ (clang, with LOOPBENCH_SANITIZE)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -37,6 +38,10 @@ if(BUILD_TESTING)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+
+if(LOOPBENCH_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 if(LOOPBENCH_BUILD_BENCHMARKS)

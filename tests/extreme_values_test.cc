@@ -106,10 +106,9 @@ TEST(ExtremeValues, HugeInformationOnASatisfiedEdgeIsValid) {
   EXPECT_EQ(Chi2(p), 0.0);
 }
 
-// Engines that do not yet carry an information ratio of 1e200 in double precision: sgd's preconditioner
-// sums cancel to zero (non-finite estimate, now an InputError), treemap's elimination finds the weak
-// direction rank-deficient. Skipped here, with the reason, until the engines handle it.
-const std::set<std::string> kKnownPoseGraphFailures = {"sgd", "treemap"};
+// Engines that do not yet carry an information ratio of 1e200 in double precision: treemap's elimination
+// finds the weak direction rank-deficient. Skipped here, with the reason, until the engine handles it.
+const std::set<std::string> kKnownPoseGraphFailures = {"treemap"};
 
 TEST(ExtremeValues, HugeInformationSolvesToAFiniteChi2WithEveryEngine) {
   int solved = 0;
@@ -131,13 +130,16 @@ TEST(ExtremeValues, HugeInformationSolvesToAFiniteChi2WithEveryEngine) {
       ++solved;
     }
   }
-  EXPECT_EQ(solved, 7);  // ceres x2, gauss-seidel, mlr; sgd, treemap and ekf on the landmark problem
+  EXPECT_EQ(solved, 8);  // ceres x2, sgd x2, gauss-seidel, mlr; treemap and ekf on the landmark problem
 }
 
 // The registry's own check: an engine whose arithmetic overflows ends with an InputError naming the file
-// and the engine, never a report with a NaN chi2 (sgd's known failure above is such an overflow).
+// and the engine, never a report with a NaN chi2. Here sgd spreads a step of 1e10 over an increment whose
+// weight is 1e-300 (the satisfied edge's information): the step overflows.
 TEST(ExtremeValues, NonFiniteResultIsAnErrorNotAReport) {
-  std::istringstream in(kHugeInformation);
+  std::istringstream in(
+      "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\n"
+      "EDGE_SE2 0 1 1 0 0 1e300 0 0 1e300 0 1e300\nEDGE_SE2 0 1 1e10 0 0 1 0 0 1 0 1\n");
   Problem2D p = ReadG2o(in, "i.g2o");
   try {
     RunEngine("sgd", EngineOptions{}, &p);
@@ -160,7 +162,7 @@ TEST(ExtremeValues, KnownPoseGraphFailuresAreStillFailing) {
     }
     if (finite) ADD_FAILURE() << name << " now solves the 1e200 file: move it out of kKnownPoseGraphFailures";
   }
-  GTEST_SKIP() << "known: sgd and treemap fail on information 1e200 next to 1 (engine fixes pending)";
+  GTEST_SKIP() << "known: treemap fails on information 1e200 next to 1 (engine fix pending)";
 }
 
 }  // namespace

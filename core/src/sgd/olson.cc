@@ -16,6 +16,10 @@ namespace {
 
 using Vec = WeightedPrefixTree::Vec;
 
+// A running sum of the preconditioner's terms below this fraction of their magnitudes has cancelled: far
+// above rounding (1e-16 a term), far below a graph with one information scale (about 1 / (2 * edges)).
+constexpr double kCancellation = 1e-9;
+
 // A constraint in Olson's orientation: a < b in id rank, z ~ p_a^-1 p_b, information in a's frame.
 struct Constraint {
   int a, b;
@@ -97,13 +101,19 @@ class Olson {
     }
     weight_.assign(n, Vec{});
     std::vector<Vec>& weight = weight_;
-    Vec m{};
+    Vec m{}, magnitude{};
+    bool cancelled = false;
     for (int k = 1; k < n; ++k) {
       for (int j = 0; j < 3; ++j) {
         m[j] += m_delta[k][j];
-        weight[k][j] = 1.0 / m[j];  // M_k > 0: every increment is spanned by a constraint (connected graph)
+        magnitude[j] += std::abs(m_delta[k][j]);
+        // M_k > 0: every increment is spanned by a constraint (connected graph). The running sum cancels
+        // when information differs by more than double precision holds (1e200 next to 1).
+        cancelled = cancelled || !(m[j] > kCancellation * magnitude[j]);
+        weight[k][j] = 1.0 / m[j];
       }
     }
+    if (cancelled) SpanWeights(&weight);
     tree_.Reset(poses_, weight);
 
     if (options_.order == SgdOptions::Order::kShuffled) Shuffle(&order_, &engine_);
@@ -123,13 +133,42 @@ class Olson {
       Vec step;
       for (int j = 0; j < 3; ++j) {
         double beta = (c.b - c.a) * alpha[j] * d[j];
-        if (std::abs(beta) > std::abs(r[j])) beta = r[j];  // never move b past the constraint's optimum
-        step[j] = beta / wsum[j];
+        // Never move b past the constraint's optimum (nor by a NaN: gamma can underflow to 0).
+        if (!(std::abs(beta) <= std::abs(r[j]))) beta = r[j];
+        // The weights' prefix sums cannot resolve a span much lighter than the spans before it (the
+        // difference cancels to 0): no step in that dimension rather than 0 / 0.
+        step[j] = wsum[j] > 0 ? beta / wsum[j] : 0.0;
       }
       tree_.AddWeighted(c.a, c.b, step);
     }
     tree_.Flatten(&poses_);
     WriteBack();
+  }
+
+  // The weights 1 / M_k with M_k summed from positive terms only (no cancellation), for when the
+  // difference array cancels: every constraint adds its diag(W) to the O(log N) nodes of a segment tree
+  // over the increments it spans, and M_k is the sum down the path to leaf k. O(E log N).
+  void SpanWeights(std::vector<Vec>* weight) const {
+    const int n = static_cast<int>(poses_.size());
+    std::vector<Vec> node(2 * static_cast<size_t>(n), Vec{});
+    for (const Constraint& c : constraints_) {
+      const double theta = poses_[c.a][2] + c.z.theta();
+      const Vector3 w = WorldInformationDiagonal(c.information, std::cos(theta), std::sin(theta));
+      for (int l = c.a + 1 + n, r = c.b + 1 + n; l < r; l >>= 1, r >>= 1) {
+        for (int j = 0; j < 3; ++j) {
+          if (l & 1) node[l][j] += w[j];
+          if (r & 1) node[r - 1][j] += w[j];
+        }
+        if (l & 1) ++l;
+        if (r & 1) --r;
+      }
+    }
+    for (int k = 1; k < n; ++k) {
+      Vec m{};
+      for (int i = k + n; i >= 1; i >>= 1)
+        for (int j = 0; j < 3; ++j) m[j] += node[i][j];
+      for (int j = 0; j < 3; ++j) (*weight)[k][j] = 1.0 / m[j];
+    }
   }
 
   // Copies the poses into the problem (theta left unwrapped, as the state keeps it).
@@ -170,10 +209,12 @@ IterativeSummary SolveSgd(const SgdOptions& options, Problem2D* problem) {
       "sgd", options.stopping, [&](int iteration) { olson.Iterate(iteration); },
       [&] { return Chi2(*problem); });
 
-  // Move the map rigidly so the gauge pose is where it was (chi2 is invariant to this).
+  // Move the map rigidly so the gauge pose is where it was. chi2 is invariant to this up to rounding, so
+  // the final chi2 is recomputed: it is that of the estimate returned.
   if (!gauge.empty()) {
     const SE2 correction = gauge_before * Inverse(problem->poses[gauge.front()].estimate);
     for (PoseVertex& v : problem->poses) v.estimate = correction * v.estimate;
+    summary.final_chi2 = Chi2(*problem);
   }
   return summary;
 }

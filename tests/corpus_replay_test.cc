@@ -1,0 +1,64 @@
+// The regression corpus (tests/corpus/TARGET/): inputs on which a fuzz harness (fuzz/harness.h) once
+// crashed, hung or broke an invariant. Every input goes through every harness (the readers, format
+// detection, the engines): each must end in a result or an InputError. Under LOOPBENCH_SANITIZE, ASan and
+// UBSan watch the replay as they watched the fuzzer.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <typeinfo>
+#include <vector>
+
+#include "harness.h"
+
+namespace loopbench::fuzz {
+namespace {
+
+namespace fs = std::filesystem;
+
+const char* const kHarnesses[] = {"g2o", "toro", "isam", "format", "engines"};
+
+std::vector<fs::path> CorpusFiles() {
+  std::vector<fs::path> files;
+  for (const fs::directory_entry& e : fs::recursive_directory_iterator(LOOPBENCH_CORPUS_DIR))
+    if (e.is_regular_file() && e.path().filename() != "README.md") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+std::string Contents(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+TEST(CorpusReplay, EveryTargetDirectoryNamesAHarness) {
+  for (const fs::directory_entry& e : fs::directory_iterator(LOOPBENCH_CORPUS_DIR)) {
+    if (e.is_directory()) {
+      EXPECT_NE(FindHarness(e.path().filename().string()), nullptr) << e.path();
+    }
+  }
+}
+
+TEST(CorpusReplay, EveryInputEndsInAResultOrAnInputError) {
+  const std::vector<fs::path> files = CorpusFiles();
+  ASSERT_FALSE(files.empty()) << "no inputs under " << LOOPBENCH_CORPUS_DIR;
+  for (const fs::path& file : files) {
+    const std::string data = Contents(file);
+    for (const char* name : kHarnesses) {
+      SCOPED_TRACE(file.string() + " through " + name);
+      const auto* bytes = reinterpret_cast<const std::uint8_t*>(data.data());
+      try {
+        FindHarness(name)(bytes, data.size());
+      } catch (const std::exception& e) {
+        ADD_FAILURE() << typeid(e).name() << ": " << e.what();
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace loopbench::fuzz
