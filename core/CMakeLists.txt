@@ -1,3 +1,6 @@
+# CHOLMOD for the gn engine (libsuitesparse-dev; cmake/FindCHOLMOD.cmake).
+find_package(CHOLMOD REQUIRED)
+
 add_library(loopbench_core STATIC
   src/geometry/se2.cc
   src/model/input_error.cc
@@ -36,12 +39,16 @@ add_library(loopbench_core STATIC
   src/ceres/ground_truth_json.cc
   src/ceres/linear_solve.cc
   src/engine/registry.cc
+  src/gn/cholmod_factor.cc
+  src/gn/normal_equations.cc
+  src/gn/gauss_newton.cc
+  src/gn/auto.cc
 )
 add_library(loopbench::core ALIAS loopbench_core)
 target_include_directories(loopbench_core
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(loopbench_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE Ceres::ceres)
+target_link_libraries(loopbench_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE Ceres::ceres CHOLMOD::CHOLMOD)
 loopbench_warnings(loopbench_core)
 
 # loopbench::report: provenance (report/*.h). The generated build_info.cc changes with every commit, so it

@@ -122,6 +122,9 @@ loopbench_test(treemap_backend_test loopbench::test_support)
 loopbench_test(treemap_driver_test loopbench::test_support)
 loopbench_test(ekf_test)
 loopbench_test(engine_registry_test)
+# The gn and auto engines against Ceres; the public files from ../shared/data (skipped without them).
+loopbench_test(gn_test)
+target_compile_definitions(gn_test PRIVATE LOOPBENCH_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 loopbench_test(quality_test)
 
 # The performance gate (scripts/bench_compare.py), with Debian's python3 and python3-scipy (setup.sh).

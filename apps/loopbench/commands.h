@@ -26,7 +26,7 @@ struct SolveCommandOptions {
   std::string trace;            // per-iteration trace JSON path (iterative engines), optional
   bool strict = false;
   bool quiet = false;              // no warning about skipped records
-  int max_iterations = 200;        // ceres: LM iterations per start
+  int max_iterations = 0;          // ceres: LM iterations per start; gn, auto: steps (0: 200; gn, auto 2000)
   int iterations = 100;            // iterative engines: passes / sweeps / cycles
   double seconds = 0.0;            // iterative engines: time budget (0: none)
   double relative_decrease = 0.0;  // iterative engines: stop when chi2 falls by less than this fraction
@@ -43,6 +43,10 @@ struct SolveCommandOptions {
   std::string frames_truth;        // treemap frames: ground truth drawn underneath (same ids), optional
   std::string frames_plan;         // treemap frames: floor-plan JSON drawn underneath, optional
   int threads = 1;
+  double function_tolerance = 1e-12;  // gn, auto: stop when a step lowers chi2 by less than this fraction
+  int sgd_iterations = 300;           // auto: at most this many SGD passes before gn
+  int sgd_min_iterations = 20;        // auto: at least this many
+  double sgd_decrease = 0.01;         // auto: SGD until a pass lowers chi2 by less than this fraction
   std::string command_line;
 };
 int RunSolve(const SolveCommandOptions& options);

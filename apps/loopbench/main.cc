@@ -76,9 +76,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   solve_cmd->add_option("--out", solve.out, "Write the optimised graph here (g2o)");
   solve_cmd->add_option("--report", solve.report, "Write the report JSON here (default: stdout)");
-  solve_cmd->add_option("--max-iterations", solve.max_iterations, "ceres: iterations per start")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
+  solve_cmd
+      ->add_option("--max-iterations", solve.max_iterations,
+                   "ceres: iterations per start (default 200); gn, auto: steps (default 2000)")
+      ->check(CLI::PositiveNumber);
   solve_cmd->add_option("--threads", solve.threads, "Solver threads")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
@@ -123,6 +124,25 @@ int main(int argc, char** argv) {
       ->add_option(
           "--relative-decrease", solve.relative_decrease,
           "Iterative engines: stop (converged) when an iteration lowers chi2 by less than this fraction")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+
+  solve_cmd
+      ->add_option("--function-tolerance", solve.function_tolerance,
+                   "gn, auto: converged when a step lowers chi2 by less than this fraction")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  solve_cmd->add_option("--sgd-iterations", solve.sgd_iterations, "auto: at most this many SGD passes")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  solve_cmd
+      ->add_option("--sgd-min-iterations", solve.sgd_min_iterations,
+                   "auto: at least this many SGD passes before --sgd-decrease can stop SGD")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  solve_cmd
+      ->add_option("--sgd-decrease", solve.sgd_decrease,
+                   "auto: SGD until a pass lowers chi2 by less than this fraction, then gn")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
 

@@ -30,7 +30,7 @@ GroundTruthOptions CeresOptions(const SolveCommandOptions& o, const std::string&
       throw UsageError("unknown initialisation '" + init_name + "'");
     options.initialisations = {init};
   }
-  options.max_iterations = o.max_iterations;
+  if (o.max_iterations > 0) options.max_iterations = o.max_iterations;
   options.num_threads = o.threads;
   if (std::string why; !options.IsValid(&why)) throw UsageError(why);
   return options;
@@ -57,6 +57,16 @@ EngineOptions MakeEngineOptions(const SolveCommandOptions& o) {
   t.marginalize = o.marginalize_poses ? TreemapSolveOptions::Marginalize::kAuto
                                       : TreemapSolveOptions::Marginalize::kNo;
   if (std::string why; !t.IsValid(&why)) throw UsageError(why);
+  options.gn.max_iterations = o.max_iterations > 0 ? o.max_iterations : 2000;
+  options.gn.function_tolerance = o.function_tolerance;
+  AutoOptions& a = options.auto_sgd_gn;
+  a.gn = options.gn;
+  a.sgd.stopping.min_iterations = o.sgd_min_iterations;
+  a.sgd.order = options.sgd.order;
+  a.sgd.seed = o.seed;
+  a.sgd.stopping.max_iterations = o.sgd_iterations;
+  a.sgd.stopping.relative_decrease = o.sgd_decrease;
+  if (std::string why; !a.IsValid(&why)) throw UsageError(why);
   return options;
 }
 

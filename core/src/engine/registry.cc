@@ -139,6 +139,25 @@ EngineSummary RunEkf(const EkfOptions& o, Problem2D* problem) {
   return out;
 }
 
+EngineSummary RunGaussNewton(const GaussNewtonOptions& o, Problem2D* problem) {
+  GaussNewtonSummary s = SolveGaussNewton(o, problem);
+  EngineSummary out = Summary("gn", s.iterations, s.seconds, s.initial_chi2, s.final_chi2, s.converged,
+                              ToJson(s), ToJson(o));
+  out.details.erase("trace");
+  out.stop_reason = s.stop_reason;
+  out.trace = std::move(s.trace);
+  return out;
+}
+
+EngineSummary RunAuto(const AutoOptions& o, Problem2D* problem) {
+  AutoSummary s = SolveAuto(o, problem);
+  EngineSummary out = Summary("auto", s.sgd_iterations + s.gn.iterations, s.seconds, s.initial_chi2,
+                              s.final_chi2, s.converged, ToJson(s), ToJson(o));
+  out.stop_reason = s.gn.stop_reason;
+  out.trace = std::move(s.trace);
+  return out;
+}
+
 void CheckTakes(const EngineInfo& info, const Problem2D& problem) {
   const std::string where = "engine '" + info.name + "': " + problem.source;
   if (!info.landmarks && !problem.points.empty()) throw std::invalid_argument(where + " has landmarks");
@@ -177,6 +196,8 @@ EngineSummary Dispatch(const std::string& name, const EngineOptions& options, Pr
   if (name == "ceres") return RunCeres(options.ceres, problem);
   if (name == "treemap") return RunTreemap(options.treemap, problem);
   if (name == "ekf") return RunEkf(options.ekf, problem);
+  if (name == "gn") return RunGaussNewton(options.gn, problem);
+  if (name == "auto") return RunAuto(options.auto_sgd_gn, problem);
   return RunIterative(name, options, problem);
 }
 
@@ -219,6 +240,13 @@ const std::vector<EngineInfo>& Engines() {
        true,
        true,
        true},
+      {"gn",
+       "Gauss-Newton with a Levenberg-Marquardt fallback (analytic Jacobians, CHOLMOD supernodal Cholesky)",
+       {"--init", "--max-iterations", "--function-tolerance", "--trace"}},
+      {"auto",
+       "the optimum: SGD passes until one lowers chi2 by < 1 % (at least 20, at most 300), then gn",
+       {"--init", "--max-iterations", "--function-tolerance", "--trace", "--sgd-iterations",
+        "--sgd-min-iterations", "--sgd-decrease", "--order", "--seed"}},
   };
   return engines;
 }

@@ -14,6 +14,7 @@ bool StoppingRule::IsValid(std::string* error) const {
   if (!(max_seconds >= 0.0)) return fail("max_seconds must be non-negative");
   if (!(relative_decrease >= 0.0 && relative_decrease < 1.0))
     return fail("relative_decrease must be in [0, 1)");
+  if (min_iterations < 0) return fail("min_iterations must be non-negative");
   return true;
 }
 

@@ -9,6 +9,8 @@
 
 #include "loopbench/ceres/ground_truth.h"
 #include "loopbench/ekf/ekf_slam2d.h"
+#include "loopbench/gn/auto.h"
+#include "loopbench/gn/gauss_newton.h"
 #include "loopbench/model/iterative.h"
 #include "loopbench/model/problem2d.h"
 #include "loopbench/relax/gauss_seidel.h"
@@ -26,6 +28,8 @@ struct EngineOptions {
   MlrOptions mlr;
   TreemapSolveOptions treemap;
   EkfOptions ekf;
+  GaussNewtonOptions gn;
+  AutoOptions auto_sgd_gn;  // --engine auto (its SGD budget is its own, not SetStopping's)
 
   void SetStopping(const StoppingRule& rule);
 };
@@ -58,7 +62,7 @@ struct EngineInfo {
   bool incremental = false;        // fed the problem step by step in pose id order (model/step.h)
 };
 
-// Every engine, in a fixed order: ceres, sgd, gauss-seidel, mlr, treemap, ekf.
+// Every engine, in a fixed order: ceres, sgd, gauss-seidel, mlr, treemap, ekf, gn, auto.
 const std::vector<EngineInfo>& Engines();
 // nullptr when no engine has this name.
 const EngineInfo* FindEngine(const std::string& name);

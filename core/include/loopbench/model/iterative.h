@@ -20,6 +20,8 @@ struct StoppingRule {
   // Stop when an iteration lowers chi2 by less than this fraction of the previous chi2 (0: never). Needs
   // chi2 each iteration, which is evaluated outside the timed part.
   double relative_decrease = 0.0;
+  // The relative_decrease test applies from this iteration on (0 or 1: from the first).
+  int min_iterations = 0;
   // Not a stopping criterion, but carried here so that every engine passes it on unchanged: called with
   // the start's trace row and after each iteration's, outside the timed part, while the engine's problem
   // holds that iteration's estimate (video frames, snapshots at a time budget). Empty: not called.

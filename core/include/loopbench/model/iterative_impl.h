@@ -26,7 +26,7 @@ IterativeSummary RunIterations(const std::string& engine, const StoppingRule& ru
     s.trace.push_back({s.iterations, s.seconds, s.final_chi2});
     if (rule.observer) rule.observer(s.trace.back());
     // Converged: chi2 went down, by less than the stated fraction (an increase is not convergence).
-    if (rule.relative_decrease > 0.0 && s.final_chi2 <= previous &&
+    if (rule.relative_decrease > 0.0 && s.iterations >= rule.min_iterations && s.final_chi2 <= previous &&
         previous - s.final_chi2 < rule.relative_decrease * previous) {
       s.converged = true;
       s.stop_reason = "relative_decrease";
