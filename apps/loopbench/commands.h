@@ -46,7 +46,7 @@ struct SolveCommandOptions {
   double function_tolerance = 1e-12;  // gn, auto: stop when a step lowers chi2 by less than this fraction
   int sgd_iterations = 300;           // auto: at most this many SGD passes before gn
   int sgd_min_iterations = 20;        // auto: at least this many
-  double sgd_decrease = 0.01;         // auto: SGD until a pass lowers chi2 by less than this fraction
+  double sgd_decrease = 0.05;         // auto: SGD until a pass lowers chi2 by less than this fraction
   std::string command_line;
 };
 int RunSolve(const SolveCommandOptions& options);

@@ -244,7 +244,7 @@ const std::vector<EngineInfo>& Engines() {
        "Gauss-Newton with a Levenberg-Marquardt fallback (analytic Jacobians, CHOLMOD supernodal Cholesky)",
        {"--init", "--max-iterations", "--function-tolerance", "--trace"}},
       {"auto",
-       "the optimum: SGD passes until one lowers chi2 by < 1 % (at least 20, at most 300), then gn",
+       "the optimum: SGD passes until one lowers chi2 by < 5 % (at least 20, at most 300), then gn",
        {"--init", "--max-iterations", "--function-tolerance", "--trace", "--sgd-iterations",
         "--sgd-min-iterations", "--sgd-decrease", "--order", "--seed"}},
   };

@@ -30,7 +30,7 @@ IterativeSummary RunSgd(const SgdOptions& options, Problem2D* problem) {
 AutoOptions::AutoOptions() {
   sgd.stopping.min_iterations = 20;
   sgd.stopping.max_iterations = 300;
-  sgd.stopping.relative_decrease = 0.01;
+  sgd.stopping.relative_decrease = 0.05;
   gn.max_iterations = 2000;
 }
 

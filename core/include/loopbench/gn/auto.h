@@ -3,7 +3,7 @@
 // The "give me the optimum" engine: Olson's SGD from the given start for a budget fixed by a stated rule,
 // then Gauss-Newton/LM (gn) to convergence. SGD is robust to poor starts (it leaves the basins where
 // Newton's method stalls) but slow at the end; gn is fast at the end. The rule: SGD passes until one lowers
-// chi2 by less than sgd.stopping.relative_decrease (1 %), with at least sgd.stopping.min_iterations (20)
+// chi2 by less than sgd.stopping.relative_decrease (5 %), with at least sgd.stopping.min_iterations (20)
 // and at most sgd.stopping.max_iterations (300) passes. Landmark problems: SGD on the lumped pose graph,
 // the points recomputed (sgd/lumped.h), then gn on the full problem. A gauge of several vertices (SGD needs
 // one pose): gn alone. Measurements behind the defaults: docs/gauss_newton.md.
