@@ -141,8 +141,8 @@ EngineSummary RunEkf(const EkfOptions& o, Problem2D* problem) {
 
 EngineSummary RunGaussNewton(const GaussNewtonOptions& o, Problem2D* problem) {
   GaussNewtonSummary s = SolveGaussNewton(o, problem);
-  EngineSummary out = Summary("gn", s.iterations, s.seconds, s.initial_chi2, s.final_chi2, s.converged,
-                              ToJson(s), ToJson(o));
+  EngineSummary out =
+      Summary("gn", s.iterations, s.seconds, s.initial_chi2, s.final_chi2, s.converged, ToJson(s), ToJson(o));
   out.details.erase("trace");
   out.stop_reason = s.stop_reason;
   out.trace = std::move(s.trace);
