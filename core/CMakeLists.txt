@@ -34,10 +34,11 @@ add_library(loopbench_core STATIC
   src/io/toro.cc
   src/io/isam.cc
   src/io/format.cc
-  src/ceres/cost_functions.cc
   src/ceres/ground_truth.cc
   src/ceres/ground_truth_json.cc
   src/ceres/linear_solve.cc
+  src/ceres/ceres_loader.cc
+  src/module/module_loader.cc
   src/engine/registry.cc
   src/gn/cholmod_factor.cc
   src/gn/normal_equations.cc
@@ -48,8 +49,32 @@ add_library(loopbench::core ALIAS loopbench_core)
 target_include_directories(loopbench_core
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(loopbench_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE Ceres::ceres CHOLMOD::CHOLMOD)
+target_link_libraries(loopbench_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE CHOLMOD::CHOLMOD ${CMAKE_DL_LIBS})
 loopbench_warnings(loopbench_core)
+
+# Ceres lives in a module, libloopbench_ceres.so, that core dlopen()s on its first Ceres solve
+# (src/ceres/ceres_module.h), so that programs and commands that never solve with Ceres (loopbench stats)
+# do not load Ceres' dependency tree at start-up. loopbench_ceres_objects is its Ceres code, position-
+# independent, also linked by the tests of its internals; the module compiles its own copy of the three
+# model files that code calls, since it cannot see the executable's symbols.
+add_library(loopbench_ceres_objects OBJECT src/ceres/cost_functions.cc src/ceres/ceres_module.cc)
+set_target_properties(loopbench_ceres_objects PROPERTIES POSITION_INDEPENDENT_CODE ON
+                                                         CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_include_directories(loopbench_ceres_objects
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(loopbench_ceres_objects PUBLIC Ceres::ceres Eigen3::Eigen nlohmann_json::nlohmann_json)
+loopbench_warnings(loopbench_ceres_objects)
+add_library(loopbench_ceres MODULE src/model/residuals.cc src/model/problem2d.cc src/geometry/se2.cc)
+set_target_properties(loopbench_ceres PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_link_libraries(loopbench_ceres PRIVATE loopbench_ceres_objects)
+if(NOT LOOPBENCH_SANITIZE)
+  target_link_options(loopbench_ceres PRIVATE -Wl,-z,defs)  # nothing left for the executable to supply
+endif()
+loopbench_warnings(loopbench_ceres)
+# Where the build tree puts it (only the loader needs the path); every program that links core builds it.
+set_source_files_properties(src/ceres/ceres_loader.cc PROPERTIES
+  COMPILE_DEFINITIONS LOOPBENCH_CERES_MODULE_PATH="$<TARGET_FILE:loopbench_ceres>")
+add_dependencies(loopbench_core loopbench_ceres)
 
 # loopbench::report: provenance (report/*.h). The generated build_info.cc changes with every commit, so it
 # lives here, not in core: a new commit recompiles that one file and relinks only the programs that link

@@ -15,7 +15,6 @@ add_library(loopbench_plots STATIC
   src/growing_map_frames.cc
   src/map_text.cc
   src/text.cc
-  src/module_loader.cc
 )
 add_library(loopbench::plots ALIAS loopbench_plots)
 target_include_directories(loopbench_plots PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -81,9 +81,9 @@ loopbench_test(isam_test)
 loopbench_test(format_test)
 loopbench_test(extreme_values_test)
 loopbench_test(initialise_test)
-loopbench_test(ground_truth_test Ceres::ceres GTest::gmock)
+loopbench_test(ground_truth_test loopbench_ceres_objects GTest::gmock)  # the module's internals
 # Ceres' optimum on the public M3500 and Intel files, read from ../shared/data (skipped without them).
-loopbench_test(optima_test Ceres::ceres)
+loopbench_test(optima_test)
 target_compile_definitions(optima_test PRIVATE LOOPBENCH_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 loopbench_test(report_test loopbench::report)
 loopbench_test(small_world_test)

@@ -5,7 +5,7 @@
 #include <memory>
 #include <stdexcept>
 
-#include "module_loader.h"
+#include "loopbench/module/module_loader.h"
 #include "osmesa_module.h"
 
 namespace loopbench {

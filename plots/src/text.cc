@@ -4,7 +4,7 @@
 
 #include <cstdlib>
 
-#include "module_loader.h"
+#include "loopbench/module/module_loader.h"
 #include "text_module.h"
 
 namespace loopbench {

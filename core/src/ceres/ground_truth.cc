@@ -1,8 +1,5 @@
 #include "loopbench/ceres/ground_truth.h"
 
-#include <ceres/solver.h>
-#include <ceres/types.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -10,9 +7,10 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
-#include "ceres/cost_functions.h"
+#include "ceres/ceres_module.h"
 #include "loopbench/model/chi2.h"
 
 namespace loopbench {
@@ -93,8 +91,7 @@ std::string GroundTruthSummary::BriefReport() const {
 GroundTruthSummary SolveGroundTruth(const GroundTruthOptions& options, Problem2D* problem) {
   std::string error;
   if (!options.IsValid(&error)) throw std::invalid_argument("SolveGroundTruth: " + error);
-  ceres::Solver::Options solver_options = internal::MakeSolverOptions(options);
-  if (!solver_options.IsValid(&error)) throw std::runtime_error("SolveGroundTruth: Ceres options: " + error);
+  const internal::CeresModule& ceres = internal::LoadCeresModule();
 
   const auto all_start = std::chrono::steady_clock::now();
   GroundTruthSummary summary;
@@ -107,22 +104,13 @@ GroundTruthSummary SolveGroundTruth(const GroundTruthOptions& options, Problem2D
     run.initialisation = init;
     run.initial_chi2 = Chi2(candidate);
 
-    ceres::Solver::Summary ceres_summary;
-    {
-      internal::CeresProblem2D ceres_problem(candidate);
-      ceres::Solve(solver_options, &ceres_problem.problem(), &ceres_summary);
-      ceres_problem.CopyEstimatesTo(&candidate);
-    }
+    internal::CeresRun ceres_run;
+    ceres.solve(options, &candidate, &ceres_run);
     // chi2 = sum e^T Omega e = 2 * Ceres' cost (ground_truth_test checks this).
     run.final_chi2 = Chi2(candidate);
-    // Iterations: the LM iterations Ceres completed, its own count (Summary::iterations[0] is the start).
-    // Not num_successful_steps + num_unsuccessful_steps, which also counts iteration 0 as a successful
-    // step (201 at a cap of 200). A trial step that meets the function or parameter tolerance is discarded
-    // by Ceres and not counted.
-    // With nothing to optimise (every block constant) Ceres records no iteration at all.
-    run.iterations = std::max(0, static_cast<int>(ceres_summary.iterations.size()) - 1);
-    run.converged = ceres_summary.termination_type == ceres::CONVERGENCE;
-    run.termination = ceres_summary.message;
+    run.iterations = ceres_run.iterations;
+    run.converged = ceres_run.converged;
+    run.termination = std::move(ceres_run.termination);
     run.seconds = SecondsSince(start);
 
     // Lowest final chi2 wins; ties go to the earlier run; a non-finite chi2 never wins over a finite one.

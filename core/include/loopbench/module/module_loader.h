@@ -1,7 +1,8 @@
 #pragma once
 
-// Loading plots' own shared modules (libloopbench_osmesa.so, libloopbench_text.so) with dlopen(), so that
-// their libraries (libOSMesa and LLVM, FreeType) are mapped only by programs that draw.
+// Loading loopbench's own shared modules with dlopen() on first use, so that a program maps the heavy
+// libraries behind them only when it needs them: core's libloopbench_ceres.so (Ceres and its SuiteSparse,
+// LAPACK, glog tree), plots' libloopbench_osmesa.so (libOSMesa and LLVM) and libloopbench_text.so (FreeType).
 
 #include <string>
 
