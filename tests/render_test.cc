@@ -455,6 +455,12 @@ TEST(RenderCli, WithoutTheRendererExitsFourSayingWhy) {
         << Slurp(Temp("err"));
   }
   EXPECT_FALSE(std::filesystem::exists(out));
+  // solve --frames too, at its first frame.
+  const std::string poses =
+      WriteFile("poses.g2o", "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\nEDGE_SE2 0 1 1 0 0 10 0 0 10 0 10\n");
+  const std::string env = HaveRenderer() ? "LOOPBENCH_OSMESA_MODULE=" + Temp("none.so") : "";
+  EXPECT_EQ(RunCli("solve --engine sgd --iterations 2 --in " + poses + " --frames " + Temp("frames"), env), 4)
+      << Slurp(Temp("err"));
 }
 
 TEST(RenderCli, VideoNeedsFramesAndFfmpeg) {

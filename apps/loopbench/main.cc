@@ -7,6 +7,7 @@
 #include "commands.h"
 #include "loopbench/engine/registry.h"
 #include "loopbench/model/input_error.h"
+#include "loopbench/plots/renderer.h"
 
 namespace {
 
@@ -48,7 +49,8 @@ int main(int argc, char** argv) {
   using namespace loopbench::cli;
   CLI::App app{
       "loopbench: reproduce and measure 2-D SLAM back-ends (treemap, Olson's SGD) against Ceres.\n"
-      "Exit status: 0 ok, 2 bad usage, 3 bad input, 4 missing external tool (video: ffmpeg)."};
+      "Exit status: 0 ok, 2 bad usage, 3 bad input, 4 missing external tool (video: ffmpeg; render and\n"
+      "--frames: the renderer)."};
   app.require_subcommand(1);
   const std::string command_line = JoinArgs(argc, argv);
   const std::string formats = "auto|g2o|toro|isam";
@@ -273,6 +275,9 @@ int main(int argc, char** argv) {
   } catch (const UsageError& e) {
     std::cerr << "loopbench: usage error: " << e.what() << "\n";
     return 2;
+  } catch (const loopbench::RendererUnavailable& e) {  // solve --frames in a build that cannot draw
+    std::cerr << "loopbench: error: " << e.what() << "\n";
+    return kExitMissingTool;
   } catch (const std::exception& e) {
     std::cerr << "loopbench: internal error: " << e.what() << "\n";
     return 1;
