@@ -78,10 +78,12 @@ add_dependencies(loopbench_core loopbench_ceres)
 
 # loopbench::report: provenance (report/*.h). The generated build_info.cc changes with every commit, so it
 # lives here, not in core: a new commit recompiles that one file and relinks only the programs that link
-# this library (those that record provenance). SHA-256 comes from Debian's libcrypto (libssl-dev).
+# this library (those that record provenance). SHA-256 comes from Debian's libcrypto (libssl-dev), which
+# sha256.cc dlopen()s on the first digest instead of linking it (its headers only), to keep it off start-up.
 find_package(OpenSSL 3 REQUIRED)
 add_library(loopbench_report STATIC src/report/provenance.cc src/report/sha256.cc ${LOOPBENCH_BUILD_INFO_CC})
 add_dependencies(loopbench_report loopbench_build_info)
 add_library(loopbench::report ALIAS loopbench_report)
-target_link_libraries(loopbench_report PUBLIC loopbench::core PRIVATE OpenSSL::Crypto)
+target_include_directories(loopbench_report PRIVATE ${OPENSSL_INCLUDE_DIR})
+target_link_libraries(loopbench_report PUBLIC loopbench::core PRIVATE ${CMAKE_DL_LIBS})
 loopbench_warnings(loopbench_report)
