@@ -25,7 +25,7 @@ std::string ValueLabel(const Record& record, std::size_t i, const char* what) {
 }
 
 // The token for value i, or a "truncated" error naming how many values there are.
-const std::string& Token(const Record& record, std::size_t i) {
+std::string_view Token(const Record& record, std::size_t i) {
   if (i >= record.tokens.size()) {
     record.Fail("truncated " + record.tag() + " record: expected at least " + std::to_string(i) +
                 " values after the tag, found " + std::to_string(record.num_values()));
@@ -75,7 +75,10 @@ bool RecordReader::Next(Record* record) {
       while (p != end && !space(*p)) ++p;
       record->tokens.emplace_back(begin, static_cast<std::size_t>(p - begin));
     }
-    if (!record->tokens.empty()) return true;
+    if (!record->tokens.empty()) {
+      record->tag_text.assign(record->tokens[0]);
+      return true;
+    }
   }
   if (in_.bad()) throw InputError(source_, line_, "read error after this line");
   return false;
@@ -90,7 +93,7 @@ void ExpectValues(const Record& record, std::size_t n) {
   if (found > n) {
     record.Fail("extra values in " + record.tag() + " record: expected " + std::to_string(n) +
                 " values after the tag, found " + std::to_string(found) + " (first extra: '" +
-                record.tokens[n + 1] + "')");
+                std::string(record.tokens[n + 1]) + "')");
   }
 }
 
@@ -103,15 +106,16 @@ void ExpectAtLeastValues(const Record& record, std::size_t n) {
 }
 
 double ParseDouble(const Record& record, std::size_t i, const char* what) {
-  const std::string& token = Token(record, i);
+  const std::string_view token = Token(record, i);
   const std::string_view text = StripPlus(token);
   double value = 0.0;
   const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
   if (ec == std::errc::result_out_of_range) {
-    record.Fail(ValueLabel(record, i, what) + " '" + token + "' is out of the range of a double");
+    record.Fail(ValueLabel(record, i, what) + " '" + std::string(token) +
+                "' is out of the range of a double");
   }
   if (ec != std::errc() || ptr != text.data() + text.size()) {
-    record.Fail(ValueLabel(record, i, what) + " '" + token + "' is not a number");
+    record.Fail(ValueLabel(record, i, what) + " '" + std::string(token) + "' is not a number");
   }
   if (std::isnan(value)) record.Fail(ValueLabel(record, i, what) + " is nan");
   if (std::isinf(value)) record.Fail(ValueLabel(record, i, what) + " is " + (value > 0 ? "inf" : "-inf"));
@@ -119,15 +123,16 @@ double ParseDouble(const Record& record, std::size_t i, const char* what) {
 }
 
 VertexId ParseId(const Record& record, std::size_t i, const char* what) {
-  const std::string& token = Token(record, i);
+  const std::string_view token = Token(record, i);
   const std::string_view text = StripPlus(token);
   VertexId value = 0;
   const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
   if (ec == std::errc::result_out_of_range) {
-    record.Fail(ValueLabel(record, i, what) + " '" + token + "' is out of range for a 64-bit id");
+    record.Fail(ValueLabel(record, i, what) + " '" + std::string(token) +
+                "' is out of range for a 64-bit id");
   }
   if (ec != std::errc() || ptr != text.data() + text.size()) {
-    record.Fail(ValueLabel(record, i, what) + " '" + token + "' is not an integer id");
+    record.Fail(ValueLabel(record, i, what) + " '" + std::string(token) + "' is not an integer id");
   }
   return value;
 }

@@ -22,9 +22,11 @@ namespace loopbench::internal {
 struct Record {
   const std::string* source = nullptr;  // owned by the RecordReader
   int line = 0;
-  std::vector<std::string> tokens;
+  // Views into the RecordReader's line: valid until its next Next(). tokens[0] is the tag.
+  std::vector<std::string_view> tokens;
+  std::string tag_text;  // a copy of tokens[0], so that tag() is a string
 
-  const std::string& tag() const { return tokens[0]; }
+  const std::string& tag() const { return tag_text; }
   std::size_t num_values() const { return tokens.size() - 1; }
 
   // Throws InputError(source, line, reason).

@@ -47,6 +47,8 @@ Problem2D Problem2DBuilder::Build(const BuildOptions& options) && {
 
   // Declared ids; with a shared id space a pose and a point may not share an id.
   std::unordered_map<VertexId, Declared> pose_ids, point_ids;
+  pose_ids.reserve(p.poses.size());
+  point_ids.reserve(p.points.size());
   auto declare = [&](VertexId id, bool is_point, int index, int line) {
     auto& own = is_point ? point_ids : pose_ids;
     const auto& other = is_point ? pose_ids : point_ids;
@@ -68,7 +70,7 @@ Problem2D Problem2DBuilder::Build(const BuildOptions& options) && {
 
   // `role` is "edge" or "observation"; returns the index of the referenced vertex.
   auto resolve = [&](VertexId id, bool want_point, int line, const char* role) -> int {
-    const std::string kind = want_point ? "point" : "pose";
+    const char* kind = want_point ? "point" : "pose";
     auto& ids = want_point ? point_ids : pose_ids;
     auto it = ids.find(id);
     if (it != ids.end()) return it->second.index;

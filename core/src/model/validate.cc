@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <deque>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "loopbench/model/input_error.h"
@@ -63,8 +63,9 @@ std::vector<Chi2Term> Chi2Terms(const Problem2D& p) {
     const Vector2 r = ObservationError(p.poses[o.pose].estimate, p.points[o.point].estimate, o.measurement);
     terms.push_back({o.line, r.dot(o.information * r), terms.size()});
   }
-  std::stable_sort(terms.begin(), terms.end(),
-                   [](const Chi2Term& a, const Chi2Term& b) { return a.line < b.line; });
+  const auto by_line = [](const Chi2Term& a, const Chi2Term& b) { return a.line < b.line; };
+  if (!std::is_sorted(terms.begin(), terms.end(), by_line))
+    std::stable_sort(terms.begin(), terms.end(), by_line);
   return terms;
 }
 
@@ -142,26 +143,28 @@ void Validate(const Problem2D& p) {
   }
 
   // Connectivity: breadth-first from the gauge over edges and observations. Vertices 0..np-1 are poses,
-  // np.. are points.
-  std::vector<std::vector<int>> adjacent(np + nl);
-  for (const PoseEdge& e : p.edges) {
-    adjacent[e.from].push_back(e.to);
-    adjacent[e.to].push_back(e.from);
-  }
-  for (const Observation& o : p.observations) {
-    adjacent[o.pose].push_back(np + o.point);
-    adjacent[np + o.point].push_back(o.pose);
-  }
-  std::vector<char> seen(np + nl, 0);
-  std::deque<int> queue;
+  // np.. are points. The neighbours of v are neighbours[start[v] .. start[v + 1]) (one array, not a vector
+  // per vertex: this runs on every file read).
+  const int nv = np + nl;
+  std::vector<std::pair<int, int>> links;
+  links.reserve(p.edges.size() + p.observations.size());
+  for (const PoseEdge& e : p.edges) links.emplace_back(e.from, e.to);
+  for (const Observation& o : p.observations) links.emplace_back(o.pose, np + o.point);
+  std::vector<int> start(nv + 1, 0), neighbours(2 * links.size());
+  for (const auto& [a, b] : links) ++start[a + 1], ++start[b + 1];
+  for (int v = 0; v < nv; ++v) start[v + 1] += start[v];
+  std::vector<int> fill(start.begin(), start.end() - 1);
+  for (const auto& [a, b] : links) neighbours[fill[a]++] = b, neighbours[fill[b]++] = a;
+  std::vector<char> seen(nv, 0);
+  std::vector<int> queue;  // visited in order from `next`
+  queue.reserve(nv);
   for (int g : p.GaugePoses()) queue.push_back(g);
   for (int g : p.fixed_points) queue.push_back(np + g);
   for (int g : queue) seen[g] = 1;
-  while (!queue.empty()) {
-    const int v = queue.front();
-    queue.pop_front();
-    for (int w : adjacent[v]) {
-      if (!seen[w]) {
+  for (std::size_t next = 0; next < queue.size(); ++next) {
+    const int v = queue[next];
+    for (int k = start[v]; k < start[v + 1]; ++k) {
+      if (const int w = neighbours[k]; !seen[w]) {
         seen[w] = 1;
         queue.push_back(w);
       }
