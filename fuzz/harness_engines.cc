@@ -31,11 +31,15 @@ EngineOptions SmallRunOptions() {
   return options;
 }
 
-// Failures known and not yet fixed, tolerated so that fuzzing goes on past them (fuzz/README.md): treemap's
+// Failures known and not yet fixed, tolerated so that fuzzing goes on past them (fuzz/README.md): an
+// internal error where information ratios beyond double precision should give an InputError. treemap's
 // rank test is relative to the norm of the whole stacked block, so information 1e200 beside 1 makes the
-// weak variable look rank-deficient.
+// weak variable look rank-deficient; the EKF's innovation covariance loses definiteness to rounding.
 bool KnownFailure(const EngineInfo& info, const std::runtime_error& e) {
-  return info.name == "treemap" && std::string(e.what()).find("rank-deficient elimination") != std::string::npos;
+  const std::string what = e.what();
+  if (info.name == "treemap") return what.find("rank-deficient elimination") != std::string::npos;
+  if (info.name == "ekf") return what.find("innovation covariance not positive-definite") != std::string::npos;
+  return false;
 }
 
 void RunOne(const EngineInfo& info, const EngineOptions& options, Problem2D problem) {

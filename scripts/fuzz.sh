@@ -75,6 +75,8 @@ run_target() {
     >"$out/logs/$t.log" 2>&1 || true
 }
 
+mkdir -p "$out/logs"
+touch "$out/logs/.start"  # artifacts newer than this are this run's findings
 running=0
 for t in "${targets[@]}"; do
   run_target "$t" &
@@ -93,7 +95,7 @@ for t in "${targets[@]}"; do
   ft=$(sed -n 's/.* ft: \([0-9]*\).*/\1/p' <<<"$last")
   corpus=$(sed -n 's/.* corp: \([0-9]*\).*/\1/p' <<<"$last")
   saved=$(find "$out/corpus/$t" -type f | wc -l)
-  found=$(find "$out/artifacts/$t" -type f | wc -l)
+  found=$(find "$out/artifacts/$t" -type f -newer "$out/logs/.start" | wc -l)
   result=clean
   if [ "$found" -gt 0 ] || grep -qE '^==[0-9]+==ERROR|runtime error:|^SUMMARY: libFuzzer' "$log"; then
     result="FOUND $found artifact(s): $out/artifacts/$t/ (log $log)"
