@@ -112,6 +112,22 @@ TEST(Cli, StatsReportsCountsAndTheOdometryLoopSplit) {
   EXPECT_EQ(j["connected"], true);
 }
 
+// Start-up: stats loads neither the Ceres module (with glog) nor libcrypto; solve, which runs Ceres and
+// writes the input's SHA-256, loads all three (so the first checks can see them).
+TEST(Cli, OnlyCommandsThatNeedThemLoadCeresAndLibcrypto) {
+  const std::string in = WriteFile("g.g2o", kGood);
+  setenv("LD_DEBUG", "libs", 1);
+  const Result stats = RunCli("stats " + in);
+  const Result solve = RunCli("solve --in " + in + " --report " + Temp("report.json"));
+  unsetenv("LD_DEBUG");
+  ASSERT_EQ(stats.exit_code, 0) << stats.err;
+  ASSERT_EQ(solve.exit_code, 0) << solve.err;
+  for (const char* library : {"libloopbench_ceres.so", "libglog", "libcrypto"}) {
+    EXPECT_EQ(stats.err.find(library), std::string::npos) << library;
+    EXPECT_NE(solve.err.find(library), std::string::npos) << library;
+  }
+}
+
 TEST(Cli, ConvertRoundTripsThroughToro) {
   const std::string in = WriteFile("conv.g2o", kGood), a = Temp("a.g2o"), toro = Temp("conv.graph"),
                     b = Temp("b.g2o");
