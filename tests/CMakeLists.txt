@@ -81,9 +81,9 @@ loopbench_test(isam_test)
 loopbench_test(format_test)
 loopbench_test(extreme_values_test)
 loopbench_test(initialise_test)
-loopbench_test(ground_truth_test Ceres::ceres GTest::gmock)
+loopbench_test(ground_truth_test loopbench_ceres_objects GTest::gmock)  # the module's internals
 # Ceres' optimum on the public M3500 and Intel files, read from ../shared/data (skipped without them).
-loopbench_test(optima_test Ceres::ceres)
+loopbench_test(optima_test)
 target_compile_definitions(optima_test PRIVATE LOOPBENCH_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 loopbench_test(report_test loopbench::report)
 loopbench_test(small_world_test)
@@ -122,6 +122,9 @@ loopbench_test(treemap_backend_test loopbench::test_support)
 loopbench_test(treemap_driver_test loopbench::test_support)
 loopbench_test(ekf_test)
 loopbench_test(engine_registry_test)
+# The gn and auto engines against Ceres; the public files from ../shared/data (skipped without them).
+loopbench_test(gn_test)
+target_compile_definitions(gn_test PRIVATE LOOPBENCH_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 loopbench_test(quality_test)
 
 # The performance gate (scripts/bench_compare.py), with Debian's python3 and python3-scipy (setup.sh).

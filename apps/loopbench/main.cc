@@ -7,6 +7,7 @@
 #include "commands.h"
 #include "loopbench/engine/registry.h"
 #include "loopbench/model/input_error.h"
+#include "loopbench/plots/renderer.h"
 
 namespace {
 
@@ -48,7 +49,8 @@ int main(int argc, char** argv) {
   using namespace loopbench::cli;
   CLI::App app{
       "loopbench: reproduce and measure 2-D SLAM back-ends (treemap, Olson's SGD) against Ceres.\n"
-      "Exit status: 0 ok, 2 bad usage, 3 bad input, 4 missing external tool (video: ffmpeg)."};
+      "Exit status: 0 ok, 2 bad usage, 3 bad input, 4 missing external tool (video: ffmpeg; render and\n"
+      "--frames: the renderer)."};
   app.require_subcommand(1);
   const std::string command_line = JoinArgs(argc, argv);
   const std::string formats = "auto|g2o|toro|isam";
@@ -76,9 +78,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   solve_cmd->add_option("--out", solve.out, "Write the optimised graph here (g2o)");
   solve_cmd->add_option("--report", solve.report, "Write the report JSON here (default: stdout)");
-  solve_cmd->add_option("--max-iterations", solve.max_iterations, "ceres: iterations per start")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
+  solve_cmd
+      ->add_option("--max-iterations", solve.max_iterations,
+                   "ceres: iterations per start (default 200); gn, auto: steps (default 2000)")
+      ->check(CLI::PositiveNumber);
   solve_cmd->add_option("--threads", solve.threads, "Solver threads")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
@@ -123,6 +126,25 @@ int main(int argc, char** argv) {
       ->add_option(
           "--relative-decrease", solve.relative_decrease,
           "Iterative engines: stop (converged) when an iteration lowers chi2 by less than this fraction")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+
+  solve_cmd
+      ->add_option("--function-tolerance", solve.function_tolerance,
+                   "gn, auto: converged when a step lowers chi2 by less than this fraction")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  solve_cmd->add_option("--sgd-iterations", solve.sgd_iterations, "auto: at most this many SGD passes")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  solve_cmd
+      ->add_option("--sgd-min-iterations", solve.sgd_min_iterations,
+                   "auto: at least this many SGD passes before --sgd-decrease can stop SGD")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  solve_cmd
+      ->add_option("--sgd-decrease", solve.sgd_decrease,
+                   "auto: SGD until a pass lowers chi2 by less than this fraction, then gn")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
 
@@ -253,6 +275,9 @@ int main(int argc, char** argv) {
   } catch (const UsageError& e) {
     std::cerr << "loopbench: usage error: " << e.what() << "\n";
     return 2;
+  } catch (const loopbench::RendererUnavailable& e) {  // solve --frames in a build that cannot draw
+    std::cerr << "loopbench: error: " << e.what() << "\n";
+    return kExitMissingTool;
   } catch (const std::exception& e) {
     std::cerr << "loopbench: internal error: " << e.what() << "\n";
     return 1;
