@@ -100,6 +100,8 @@ void ReportTree(benchmark::State& state, const TreemapStats& s) {
   state.counters["height"] = s.height;
   state.counters["largest_node"] = s.largest_node;
   state.counters["memory_bytes"] = static_cast<double>(s.memory_bytes);
+  state.counters["leaf_bytes"] = static_cast<double>(s.leaf_bytes);
+  state.counters["factor_bytes"] = static_cast<double>(s.conditional_bytes + s.marginal_bytes);
 }
 
 void BM_TreemapBuild(benchmark::State& state) {

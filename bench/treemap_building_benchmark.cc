@@ -48,6 +48,8 @@ void ReportDelta(benchmark::State& state, const TreemapStats& before, const Tree
   state.counters["largest_node"] = after.largest_node;
   state.counters["largest_passed"] = after.largest_passed;
   state.counters["memory_bytes"] = static_cast<double>(after.memory_bytes);
+  state.counters["leaf_bytes"] = static_cast<double>(after.leaf_bytes);
+  state.counters["factor_bytes"] = static_cast<double>(after.conditional_bytes + after.marginal_bytes);
 }
 
 void ReportAllocations(benchmark::State& state, const bench::AllocationCounts& counts) {

@@ -20,6 +20,7 @@ add_library(loopbench_core STATIC
   src/treemap/backend_solve.cc
   src/treemap/backend_optimize.cc
   src/treemap/backend_join.cc
+  src/treemap/backend_memory.cc
   src/treemap/cost_model.cc
   src/treemap/linearize.cc
   src/treemap/slam2d_driver.cc

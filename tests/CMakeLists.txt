@@ -135,6 +135,7 @@ if(LOOPBENCH_BUILD_BENCHMARKS)
   set_tests_properties(BenchCompare.SelfTest PROPERTIES LABELS "integration;slow" TIMEOUT 900 RUN_SERIAL ON)
 endif()
 loopbench_test(treemap_structure_test)
+loopbench_test(treemap_storage_test loopbench::test_support)
 
 # Video frames: the iteration observer, FrameWriter, and the --frames options of solve and olson2006.
 loopbench_test(frames_test)

@@ -207,6 +207,22 @@ TEST(Cli, TreemapSolveWritesTheReportKeysAndAPerStepTrace) {
   EXPECT_EQ(RunCli("solve --engine treemap --iterations 3 --in " + world).exit_code, 2);
   EXPECT_EQ(RunCli("solve --engine treemap --init odometry --in " + world).exit_code, 2);
   EXPECT_EQ(RunCli("solve --engine sgd --window 2 --in " + world).exit_code, 2);
+  // --storage float reaches the backend: the report echoes it and counts the factors in float.
+  const std::string float_report = Temp("float_report.json");
+  ASSERT_EQ(RunCli("solve --engine treemap --relinearize 2 --storage float --in " + world + " --report " +
+                   float_report)
+                .exit_code,
+            0);
+  const nlohmann::json f = nlohmann::json::parse(Slurp(float_report));
+  EXPECT_EQ(f["options"]["storage"], "float");
+  EXPECT_EQ(j["options"]["storage"], "double");
+  const nlohmann::json& fb = f["summary"]["backend"];
+  const nlohmann::json& db = j["summary"]["backend"];
+  EXPECT_LT(fb["conditional_bytes"].get<double>(), 0.6 * db["conditional_bytes"].get<double>());
+  EXPECT_EQ(fb["memory_bytes"],
+            fb["leaf_bytes"].get<std::size_t>() + fb["conditional_bytes"].get<std::size_t>() +
+                fb["marginal_bytes"].get<std::size_t>() + fb["bookkeeping_bytes"].get<std::size_t>());
+  EXPECT_EQ(RunCli("solve --engine sgd --storage float --in " + world).exit_code, 2);
 }
 
 // --quality: the result and the input's estimate judged against the optimum of the same data. Treemap

@@ -36,6 +36,7 @@ struct SolveCommandOptions {
   bool sparsify = false;           // treemap: pose sparsification
   int relinearize = 0;             // treemap: Gauss-Newton passes after the last step
   bool marginalize_poses = false;  // treemap: let joins drop old poses (the original's memory behaviour)
+  std::string storage = "double";  // treemap: factor storage, double | float (TreemapOptions::Storage)
   bool polish = false;             // run ceres from the engine's result
   bool quality = false;            // judge the map against the optimum of the same data (report "quality")
   std::string frames;              // iterative engines: write map frames (PNG) into this directory

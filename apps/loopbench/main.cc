@@ -105,6 +105,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   solve_cmd->add_flag("--marginalize-poses", solve.marginalize_poses,
                       "treemap, landmark files: let joins drop old poses (they keep their last estimate)");
+  solve_cmd
+      ->add_option("--storage", solve.storage,
+                   "treemap: precision the node factors are stored in (arithmetic stays double)")
+      ->check(CLI::IsMember({"double", "float"}))
+      ->capture_default_str();
   solve_cmd->add_flag("--polish", solve.polish, "Run Ceres from the engine's result");
   solve_cmd->add_flag("--quality", solve.quality,
                       "Judge the result against the optimum of the same data (Ceres to convergence): excess "

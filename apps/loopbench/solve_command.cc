@@ -51,6 +51,8 @@ EngineOptions MakeEngineOptions(const SolveCommandOptions& o) {
   TreemapSolveOptions& t = options.treemap;
   t.driver.window = o.window;
   t.driver.sparsify = o.sparsify;
+  t.driver.backend.storage =
+      o.storage == "float" ? TreemapOptions::Storage::kFloat : TreemapOptions::Storage::kDouble;
   t.final_relinearizations = o.relinearize;
   // Every pose keeps a live estimate unless asked: --out then writes the optimum of the final
   // linearisation and final_chi2 means what it says.

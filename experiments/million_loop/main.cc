@@ -29,6 +29,10 @@ int main(int argc, char** argv) {
   app.add_flag("--no-sparsify", no_sparsify, "Marginalise poses only, no sparsification");
   app.add_option("--budget-factor", o.budget_factor, "Optimiser effort per step (TreemapOptions)")
       ->capture_default_str();
+  std::string storage = "double";
+  app.add_option("--storage", storage, "Precision the node factors are stored in (arithmetic stays double)")
+      ->check(CLI::IsMember({"double", "float"}))
+      ->capture_default_str();
   app.add_option("--checkpoint-seconds", o.checkpoint_seconds,
                  "Write million_loop.partial.json this often (0: never)")
       ->capture_default_str();
@@ -63,6 +67,8 @@ int main(int argc, char** argv) {
     o.ceres_check = true;
   }
   o.sparsify = !no_sparsify;
+  o.storage = storage == "float" ? loopbench::TreemapOptions::Storage::kFloat
+                                 : loopbench::TreemapOptions::Storage::kDouble;
   if (!frame_size.empty()) {
     char x = 0, rest = 0;
     if (std::sscanf(frame_size.c_str(), "%d%c%d%c", &o.frames.width, &x, &o.frames.height, &rest) != 3 ||

@@ -40,6 +40,7 @@ Slam2DOptions DriverOptions(const Options& o) {
   d.sparsification_distance = o.sparsification_distance;
   d.first_pose_covariance = o.first_pose_variance * Matrix3::Identity();
   d.backend.budget_factor = o.budget_factor;
+  d.backend.storage = o.storage;
   d.step_estimate = Slam2DOptions::StepEstimate::kLevel;
   d.keep_measurements = false;
   d.record_tree_stats = false;  // O(n) per step; walked every memory_walk_every steps instead
@@ -97,6 +98,7 @@ json ToJson(const Options& o) {
           {"sparsification_distance", o.sparsification_distance},
           {"first_pose_variance", o.first_pose_variance},
           {"budget_factor", o.budget_factor},
+          {"storage", o.storage == TreemapOptions::Storage::kFloat ? "float" : "double"},
           {"checkpoint_seconds", o.checkpoint_seconds},
           {"block", o.block},
           {"full_estimate_every", o.full_estimate_every},
@@ -165,6 +167,10 @@ Result Run(const Options& o) {
     walks.push_back({{"step", at},
                      {"landmarks", world.stats().landmarks},
                      {"engine_memory_mb", static_cast<double>(s.memory_bytes) / 1e6},
+                     {"leaf_mb", static_cast<double>(s.leaf_bytes) / 1e6},
+                     {"conditional_mb", static_cast<double>(s.conditional_bytes) / 1e6},
+                     {"marginal_mb", static_cast<double>(s.marginal_bytes) / 1e6},
+                     {"bookkeeping_mb", static_cast<double>(s.bookkeeping_bytes) / 1e6},
                      {"peak_rss_mb", experiments::PeakRssMegabytes()},
                      {"height", s.height},
                      {"largest_node", s.largest_node},
@@ -337,6 +343,12 @@ Result Run(const Options& o) {
     << " ms (original 421-442 ms)\n"
     << "engine memory: " << peak_engine_mb << " MB, peak RSS " << experiments::PeakRssMegabytes()
     << " MB (original 1,050.6 MB)\n";
+  const json& end = walks.back();
+  s << "engine memory at the end (" << (o.storage == TreemapOptions::Storage::kFloat ? "float" : "double")
+    << " factors): " << end["engine_memory_mb"].get<double>() << " MB = leaf rows "
+    << end["leaf_mb"].get<double>() << " + conditionals " << end["conditional_mb"].get<double>()
+    << " + marginals " << end["marginal_mb"].get<double>() << " + bookkeeping "
+    << end["bookkeeping_mb"].get<double>() << " MB\n";
   if (final_loop) {
     s << "final loop: closes at step " << final_loop->first_step << " (level " << final_loop->level
       << "), that step " << 1e3 * final_loop->first_step_cpu << " ms, slowest around it "

@@ -13,6 +13,7 @@
 
 #include "frames.h"
 #include "loopbench/sim/million.h"
+#include "loopbench/treemap/backend.h"
 
 namespace loopbench::million_loop {
 
@@ -24,6 +25,7 @@ struct Options {
   double sparsification_distance = 4.0;
   double first_pose_variance = 1e-4;
   double budget_factor = 2.0;  // TreemapOptions::budget_factor (the optimiser's per-step effort)
+  TreemapOptions::Storage storage = TreemapOptions::Storage::kDouble;  // the factors' precision
   // Reporting.
   int block = 200;                // steps per row (the original's .dat rows)
   int full_estimate_every = 1;    // time a full estimate at every k-th waypoint; 0: only at the end

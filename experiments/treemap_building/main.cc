@@ -26,6 +26,10 @@ int main(int argc, char** argv) {
   app.add_option("--truth", o.truth, "Its ground truth (same vertices, true estimates)");
   app.add_option("--out", o.out_dir, "Output directory")->capture_default_str();
   app.add_option("--window", o.window, "Relinearised leaves")->capture_default_str();
+  std::string storage = "double";
+  app.add_option("--storage", storage, "Precision the node factors are stored in (arithmetic stays double)")
+      ->check(CLI::IsMember({"double", "float"}))
+      ->capture_default_str();
   app.add_option("--sparsification-distance", o.sparsification_distance,
                  "Path length (m) behind the robot before a pose may be sparsified")
       ->capture_default_str();
@@ -75,6 +79,8 @@ int main(int argc, char** argv) {
   }
   o.nonlinear_optimum = !no_optimum;
   o.fit_cost_model = !no_fit;
+  o.storage = storage == "float" ? loopbench::TreemapOptions::Storage::kFloat
+                                 : loopbench::TreemapOptions::Storage::kDouble;
   if (std::string why; !o.IsValid(&why)) {
     std::cerr << "treemap_building: " << why << "\n";
     return 2;

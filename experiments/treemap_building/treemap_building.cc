@@ -130,6 +130,7 @@ json ToJson(const Options& o) {
           {"truth", o.truth},
           {"out_dir", o.out_dir},
           {"window", o.window},
+          {"storage", o.storage == TreemapOptions::Storage::kFloat ? "float" : "double"},
           {"sparsification_distance", o.sparsification_distance},
           {"first_pose_variance", o.first_pose_variance},
           {"repetitions", o.repetitions},

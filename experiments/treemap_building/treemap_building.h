@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "loopbench/treemap/backend.h"
+
 namespace loopbench::treemap_building {
 
 struct Options {
@@ -26,6 +28,8 @@ struct Options {
   std::string truth;  // ...with its ground truth (same vertices, true estimates); optional with --in
   std::string out_dir = "results/treemap_building";
   int window = 3;                        // relinearised leaves (nrOfNonlinearLeaves)
+  // The node factors' precision (TreemapOptions::storage).
+  TreemapOptions::Storage storage = TreemapOptions::Storage::kDouble;
   double sparsification_distance = 4.0;  // m of path behind the robot (sparsified variant)
   // Variance of each component of the first pose's prior (the gauge; the 1 M test's 1e-4). Ceres holds
   // the first pose fixed instead.

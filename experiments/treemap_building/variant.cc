@@ -31,6 +31,7 @@ double Since(Clock::time_point t0) { return std::chrono::duration<double>(Clock:
 Slam2DOptions DriverOptions(const VariantSpec& v, const Options& o) {
   Slam2DOptions d;
   d.window = o.window;
+  d.backend.storage = o.storage;
   d.marginalize_poses = !v.keep_poses;
   d.sparsify = v.sparsify;
   d.sparsification_distance = o.sparsification_distance;

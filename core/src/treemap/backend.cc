@@ -319,8 +319,7 @@ TreemapStats Treemap::Impl::stats() const {
   s.joins = joins_;
   s.marginalized = marginalized_;
   s.sparsified = sparsified_;
-  s.memory_bytes = sizeof(Treemap) + sizeof(Impl) + (sizeof(int) * 2 + 1) * total_.size() +
-                   sizeof(int) * leaf_node_.size() + sizeof(Node) * free_nodes_.size();
+  CountMemory(&s);
   std::vector<std::pair<int, int>> stack;
   if (root_ >= 0) stack.emplace_back(root_, 0);
   while (!stack.empty()) {
@@ -330,12 +329,6 @@ TreemapStats Treemap::Impl::stats() const {
     s.height = std::max(s.height, depth);
     s.largest_node = std::max(s.largest_node, nodes_[n].stacked_variables);
     s.largest_passed = std::max(s.largest_passed, static_cast<int>(nodes_[n].passed.size()));
-    const Node& node = nodes_[n];
-    s.memory_bytes += sizeof(Node) +
-                      sizeof(double) * (node.conditional.values.size() + node.marginal.values.size() +
-                                        static_cast<std::size_t>(node.leaf.a.size() + node.leaf.b.size())) +
-                      sizeof(int) * (node.leaf.variables.size() + node.eliminated.size()) +
-                      sizeof(std::pair<int, int>) * node.passed.size();
     if (nodes_[n].IsLeaf()) continue;
     for (int c : nodes_[n].child) stack.emplace_back(c, depth + 1);
   }

@@ -51,19 +51,26 @@ class Treemap::Impl {
 
  private:
   // An upper-trapezoidal matrix (entries below the diagonal zero) stored row by row from the diagonal on:
-  // row i holds columns i .. cols - 1. Half the memory of a dense triangle.
+  // row i holds columns i .. cols - 1. Half the memory of a dense triangle. The tree's Options::storage
+  // decides the precision: kDouble keeps one entry per slot of `values` (read them through Row()), kFloat
+  // two floats per slot, copied in and out bytewise (Assign(), Unpack()), so that the record's size is the
+  // same either way.
   struct PackedUpper {
     int rows = 0, cols = 0;
     std::vector<double> values;
-    // (i, j) for j >= i.
+    // (i, j) for j >= i; double storage only.
     const double* Row(int i) const { return values.data() + Offset(i) - i; }
     double* Row(int i) { return values.data() + Offset(i) - i; }
     std::size_t Offset(int i) const {
       return static_cast<std::size_t>(i) * static_cast<std::size_t>(cols) -
              static_cast<std::size_t>(i) * static_cast<std::size_t>(i - 1) / 2;
     }
-    // The upper part of m (m.rows() <= m.cols()).
-    void Assign(const Eigen::Ref<const Eigen::MatrixXd>& m);
+    std::size_t Entries() const { return Offset(rows); }
+    // The upper part of m (m.rows() <= m.cols()), rounded to float when `single`.
+    void Assign(const Eigen::Ref<const Eigen::MatrixXd>& m, bool single);
+    // The entries as doubles in packed order (Row()'s layout from `out`): the stored values themselves
+    // (double storage, `out` untouched) or widened into `out`, resized as needed (float storage).
+    const double* Unpack(bool single, std::vector<double>* out) const;
   };
 
   struct Node {
@@ -118,7 +125,10 @@ class Treemap::Impl {
   bool TryJoin(int node);
   int ReplaceByLeaf(int node, TreemapLeaf leaf);
   void Enqueue(int node);
-  void BackSubstitute(int node, Eigen::VectorXd* x, std::vector<double>* rhs) const;
+  void BackSubstitute(int node, Eigen::VectorXd* x, std::vector<double>* rhs,
+                      std::vector<double>* widened) const;
+  bool single() const { return options_.storage == TreemapOptions::Storage::kFloat; }
+  void CountMemory(TreemapStats* stats) const;  // the byte fields (backend_memory.cc)
   void EnsureVariable(int variable);
 
   TreemapOptions options_;
@@ -138,6 +148,7 @@ class Treemap::Impl {
   std::vector<int> scratch_column_;      // Factorize, JoinSubtree: column of each variable, -1 between calls
   std::vector<int> scratch_order_;       // Update, RefreshLists: the dirty nodes, children first
   std::vector<int> scratch_stack_;       // DirtyPostOrder's walk
+  std::vector<double> scratch_widened_;  // Factorize: a child's float-stored marginal as doubles
   // A tentative move's overwritten lists (ComputeLists swaps them out while saving_), put back by
   // RestoreLists() when the move is undone instead of being recomputed. Entries are reused across moves.
   struct SavedLists {

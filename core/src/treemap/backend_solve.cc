@@ -4,6 +4,7 @@
 #include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -16,19 +17,48 @@ namespace {
 // A diagonal entry of an eliminated block below this fraction of the stacked block's norm counts as zero
 // (the original asserts a non-zero divisor, docs/treemap.md §4).
 constexpr double kRankTolerance = 1e-12;
+// With float storage every stored entry carries a relative rounding error up to 2^-24 (6e-8), and the
+// stacked blocks above inherit it, so a diagonal below 1e-6 (about 17 roundings) of the block's norm may be
+// rounding noise rather than information.
+constexpr double kRankToleranceFloat = 1e-6;
 
 }  // namespace
 
-void Treemap::Impl::PackedUpper::Assign(const Eigen::Ref<const Eigen::MatrixXd>& m) {
+void Treemap::Impl::PackedUpper::Assign(const Eigen::Ref<const Eigen::MatrixXd>& m, bool single) {
   rows = static_cast<int>(m.rows());
   cols = static_cast<int>(m.cols());
   // Exactly the size needed, reallocated when it changes (as an Eigen matrix is): a vector's spare
   // capacity would hold on to memory the node no longer uses.
-  if (const std::size_t size = Offset(rows); values.size() != size) std::vector<double>(size).swap(values);
+  const std::size_t entries = Entries();
+  const std::size_t size = single ? (entries + 1) / 2 : entries;
+  if (values.size() != size) std::vector<double>(size).swap(values);
+  if (single) {
+    auto* bytes = reinterpret_cast<unsigned char*>(values.data());
+    for (int i = 0; i < rows; ++i) {
+      for (int j = i; j < cols; ++j, bytes += sizeof(float)) {
+        const float f = static_cast<float>(m(i, j));
+        std::memcpy(bytes, &f, sizeof(float));
+      }
+    }
+    return;
+  }
   for (int i = 0; i < rows; ++i) {
     double* row = Row(i);
     for (int j = i; j < cols; ++j) row[j] = m(i, j);
   }
+}
+
+const double* Treemap::Impl::PackedUpper::Unpack(bool single, std::vector<double>* out) const {
+  if (!single) return values.data();
+  const std::size_t entries = Entries();
+  if (out->size() < entries) out->resize(std::max(entries, 2 * out->size()));
+  const auto* bytes = reinterpret_cast<const unsigned char*>(values.data());
+  for (std::size_t k = 0; k < entries; ++k, bytes += sizeof(float)) {
+    float f;
+    std::memcpy(&f, bytes, sizeof(float));
+    (*out)[k] = f;
+  }
+  return out->data();
 }
 
 void Treemap::Impl::Update() {
@@ -65,8 +95,9 @@ void Treemap::Impl::Factorize(int node) {
     for (const Node* c : {&c0, &c1}) {
       const PackedUpper& m = c->marginal;
       const int cp = static_cast<int>(c->passed.size());  // m.cols == cp + 1
+      const double* packed = m.Unpack(single(), &scratch_widened_);
       for (int i = 0; i < m.rows; ++i, ++row) {
-        const double* r = m.Row(i);
+        const double* r = packed + m.Offset(i) - i;
         for (int j = i; j < cp; ++j) stacked(row, column[c->passed[j].first]) = r[j];
         stacked(row, cols) = r[cp];
       }
@@ -81,27 +112,32 @@ void Treemap::Impl::Factorize(int node) {
     // In place: the factor overwrites the stack (no copy). Either cond_rows == ne, and the marginal block
     // starts on the diagonal, or the marginal is empty, so both parts are upper triangles of their own.
     const Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(stacked);
-    n.conditional.Assign(stacked.topRows(cond_rows));
-    n.marginal.Assign(stacked.block(cond_rows, ne, kept - cond_rows, np + 1));
+    n.conditional.Assign(stacked.topRows(cond_rows), single());
+    n.marginal.Assign(stacked.block(cond_rows, ne, kept - cond_rows, np + 1), single());
   } else {
-    n.conditional.Assign(Eigen::MatrixXd(0, cols + 1));
-    n.marginal.Assign(Eigen::MatrixXd(0, np + 1));
+    n.conditional.Assign(Eigen::MatrixXd(0, cols + 1), single());
+    n.marginal.Assign(Eigen::MatrixXd(0, np + 1), single());
   }
   n.factor_valid = true;
   ++qr_count_;
 }
 
-// docs/treemap.md §1.5: x_e = R_ee^-1 (d_e - R_ep x_p), with x_p already set by the ancestors. `rhs` is the
-// caller's scratch (grown as needed), so the walk over thousands of nodes allocates nothing.
-void Treemap::Impl::BackSubstitute(int node, Eigen::VectorXd* x, std::vector<double>* rhs) const {
+// docs/treemap.md §1.5: x_e = R_ee^-1 (d_e - R_ep x_p), with x_p already set by the ancestors. `rhs` and
+// `widened` (the conditional as doubles, float storage) are the caller's scratch (grown as needed), so the
+// walk over thousands of nodes allocates nothing.
+void Treemap::Impl::BackSubstitute(int node, Eigen::VectorXd* x, std::vector<double>* rhs,
+                                   std::vector<double>* widened) const {
   const Node& n = nodes_[node];
   const int ne = static_cast<int>(n.eliminated.size());
   if (ne == 0) return;
   const int np = static_cast<int>(n.passed.size());
   const PackedUpper& c = n.conditional;
+  const double* packed = c.Unpack(single(), widened);
+  auto row = [&](int i) { return packed + c.Offset(i) - i; };  // c.Row(i) in either storage
+  const double tolerance = single() ? kRankToleranceFloat : kRankTolerance;
   bool full_rank = c.rows == ne;
   for (int i = 0; full_rank && i < ne; ++i) {
-    full_rank = std::abs(c.Row(i)[i]) > kRankTolerance * n.scale;
+    full_rank = std::abs(row(i)[i]) > tolerance * n.scale;
   }
   if (!full_rank) {
     throw std::runtime_error("treemap: rank-deficient elimination at node " + std::to_string(node) +
@@ -116,21 +152,21 @@ void Treemap::Impl::BackSubstitute(int node, Eigen::VectorXd* x, std::vector<dou
   // blocks are unpacked and go through Eigen.
   double* xe = rhs->data();
   for (int i = 0; i < ne; ++i) {  // row by row, as the rows are stored; each x_e[i] sums in Eigen's order
-    const double* row = c.Row(i) + ne;
-    double sum = row[np];
-    for (int j = 0; j < np; ++j) sum -= row[j] * (*x)[n.passed[j].first];
+    const double* r = row(i) + ne;
+    double sum = r[np];
+    for (int j = 0; j < np; ++j) sum -= r[j] * (*x)[n.passed[j].first];
     xe[i] = sum;
   }
   if (ne <= 8) {
     for (int i = ne - 1; i >= 0; --i) {
       if (xe[i] == 0.0) continue;  // as Eigen
-      xe[i] /= c.Row(i)[i];
-      for (int h = 0; h < i; ++h) xe[h] -= xe[i] * c.Row(h)[i];
+      xe[i] /= row(i)[i];
+      for (int h = 0; h < i; ++h) xe[h] -= xe[i] * row(h)[i];
     }
   } else {
     Eigen::Map<Eigen::MatrixXd> r_ee(xe + ne, ne, ne);  // only its upper triangle is read
     for (int i = 0; i < ne; ++i) {
-      for (int j = i; j < ne; ++j) r_ee(i, j) = c.Row(i)[j];
+      for (int j = i; j < ne; ++j) r_ee(i, j) = row(i)[j];
     }
     Eigen::Map<Eigen::VectorXd> v(xe, ne);
     r_ee.triangularView<Eigen::Upper>().solveInPlace(v);
@@ -143,12 +179,12 @@ Eigen::VectorXd Treemap::Impl::Estimate() {
   Eigen::VectorXd x = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(total_.size()),
                                                 std::numeric_limits<double>::quiet_NaN());
   std::vector<int> stack;
-  std::vector<double> rhs;
+  std::vector<double> rhs, widened;
   if (root_ >= 0) stack.push_back(root_);
   while (!stack.empty()) {
     const int n = stack.back();
     stack.pop_back();
-    BackSubstitute(n, &x, &rhs);
+    BackSubstitute(n, &x, &rhs, &widened);
     ++back_substitutions_;
     if (!nodes_[n].IsLeaf()) stack.insert(stack.end(), nodes_[n].child, nodes_[n].child + 2);
   }
@@ -178,13 +214,13 @@ std::vector<double> Treemap::Impl::Estimate(const std::vector<int>& variables) {
   }
   Eigen::VectorXd& x = scratch_;
   std::vector<int> stack;
-  std::vector<double> rhs;
+  std::vector<double> rhs, widened;
   if (!variables.empty()) stack.push_back(root_);
   try {
     while (!stack.empty()) {
       const int n = stack.back();
       stack.pop_back();
-      BackSubstitute(n, &x, &rhs);
+      BackSubstitute(n, &x, &rhs, &widened);
       ++back_substitutions_;
       if (nodes_[n].IsLeaf()) continue;
       for (int c : nodes_[n].child) {
@@ -205,8 +241,11 @@ std::vector<double> Treemap::Impl::Estimate(const std::vector<int>& variables) {
 double Treemap::Impl::MinimumCost() {
   Update();
   if (root_ < 0) return 0.0;
+  const PackedUpper& m = nodes_[root_].marginal;
+  std::vector<double> widened;
+  const double* packed = m.Unpack(single(), &widened);
   double sum = 0.0;
-  for (double v : nodes_[root_].marginal.values) sum += v * v;
+  for (std::size_t k = 0; k < m.Entries(); ++k) sum += packed[k] * packed[k];
   return sum;
 }
 

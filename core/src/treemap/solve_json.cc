@@ -36,7 +36,12 @@ nlohmann::json ToJson(const TreemapStats& s) {
           {"joins", s.joins},
           {"marginalized", s.marginalized},
           {"sparsified", s.sparsified},
-          {"memory_bytes", s.memory_bytes}};
+          {"memory_bytes", s.memory_bytes},
+          {"leaf_bytes", s.leaf_bytes},
+          {"conditional_bytes", s.conditional_bytes},
+          {"marginal_bytes", s.marginal_bytes},
+          {"bookkeeping_bytes", s.bookkeeping_bytes},
+          {"spare_capacity_bytes", s.spare_capacity_bytes}};
 }
 
 nlohmann::json ToJson(const TreemapSolveOptions& o) {
@@ -52,6 +57,7 @@ nlohmann::json ToJson(const TreemapSolveOptions& o) {
       {"insertion", d.backend.insertion == TreemapOptions::Insertion::kBalanced ? "balanced" : "new_root"},
       {"max_unsuccessful_moves", d.backend.max_unsuccessful_moves},
       {"budget_factor", d.backend.budget_factor},
+      {"storage", d.backend.storage == TreemapOptions::Storage::kFloat ? "float" : "double"},
       {"cost_model",
        {{"c0", c.c0},
         {"c1", c.c1},

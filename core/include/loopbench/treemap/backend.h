@@ -6,7 +6,8 @@
 // every change and costs no floating point; QRs run only in Update(), the upward pass (§1.4). Estimate() is
 // the downward pass, full or selective (§1.5); Optimize() the tree partitioning optimiser (§1.7, §1.8);
 // JoinSubtree() and SparsifyOut() the approximations (§1.9, §1.10), the latter offered to the driver through
-// Options::sparsification. Unlike the original: everything double (§4), and leaves are removable.
+// Options::sparsification. Unlike the original: double arithmetic (factors stored in single precision only
+// with Options::storage, §4), and leaves are removable.
 
 #include <Eigen/Core>
 #include <cstddef>
@@ -56,6 +57,12 @@ struct TreemapOptions {
   // always lowers the cost model locally, so without a bound consecutive steps would snowball into one
   // leaf holding every landmark (our rule; the original weighs joins inside its move search, §1.8-§1.9).
   int max_join_variables = 20;
+  // How the node factors (the conditionals and marginals of §1.4) are stored. kFloat rounds them to single
+  // precision when a QR stores them (half the bytes, as the original's packed R); every QR, back-substitution
+  // and estimate still computes in double from the widened values, and a node's rank test then allows for
+  // the rounding (§4). Leaf rows stay double. docs/treemap.md §1.13.
+  enum class Storage { kDouble, kFloat };
+  Storage storage = Storage::kDouble;
   // Called at the end of Optimize() with the variables eliminated at the nodes the optimiser finished
   // with in that call (IS_OPTIMIZED, §1.10); the driver may call SparsifyOut() on some of them.
   std::function<void(Treemap&, const std::vector<int>& candidates)> sparsification;
@@ -76,7 +83,16 @@ struct TreemapStats {
   std::int64_t joins = 0;               // JoinSubtree() calls (including the optimiser's)
   std::int64_t marginalized = 0;        // variables dropped for good by joins
   std::int64_t sparsified = 0;          // variables split and dropped by SparsifyOut()
-  std::size_t memory_bytes = 0;         // matrices, lists and node records held by the tree
+  // Bytes held by the tree, by part (docs/treemap.md §1.13); memory_bytes is the sum of the four.
+  std::size_t memory_bytes = 0;
+  std::size_t leaf_bytes = 0;         // the leaves' [A | b] and variable lists
+  std::size_t conditional_bytes = 0;  // packed conditionals [R_ee R_ep | d_e]
+  std::size_t marginal_bytes = 0;     // packed marginals [R_pp | d_p]
+  // Node records (free ones included), eliminated and passed lists, the per-variable and per-leaf arrays,
+  // the optimiser's and the passes' scratch.
+  std::size_t bookkeeping_bytes = 0;
+  // Not in memory_bytes: allocated but unused capacity (the node array's and the lists' spare room).
+  std::size_t spare_capacity_bytes = 0;
 };
 
 class Treemap {
