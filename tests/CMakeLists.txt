@@ -139,6 +139,7 @@ if(LOOPBENCH_BUILD_BENCHMARKS)
 endif()
 loopbench_test(treemap_structure_test)
 loopbench_test(treemap_laps_test loopbench::test_support)
+loopbench_test(treemap_storage_test loopbench::test_support)
 
 # Video frames: the iteration observer, FrameWriter, and the --frames options of solve and olson2006.
 loopbench_test(frames_test)

@@ -29,6 +29,10 @@ int main(int argc, char** argv) {
   app.add_option("--join-factor", o.join_factor,
                  "Price of a leaf the optimiser would join, relative to the cost model (0: no joins)")
       ->capture_default_str();
+  std::string storage = "double";
+  app.add_option("--storage", storage, "Precision the node factors are stored in (arithmetic stays double)")
+      ->check(CLI::IsMember({"double", "float"}))
+      ->capture_default_str();
   app.add_option("--sparsification-distance", o.sparsification_distance,
                  "Path length (m) behind the robot before a pose may be sparsified")
       ->capture_default_str();
@@ -78,6 +82,8 @@ int main(int argc, char** argv) {
   }
   o.nonlinear_optimum = !no_optimum;
   o.fit_cost_model = !no_fit;
+  o.storage = storage == "float" ? loopbench::TreemapOptions::Storage::kFloat
+                                 : loopbench::TreemapOptions::Storage::kDouble;
   if (std::string why; !o.IsValid(&why)) {
     std::cerr << "treemap_building: " << why << "\n";
     return 2;
