@@ -38,7 +38,8 @@ EngineOptions SmallRunOptions() {
 bool KnownFailure(const EngineInfo& info, const std::runtime_error& e) {
   const std::string what = e.what();
   if (info.name == "treemap") return what.find("rank-deficient elimination") != std::string::npos;
-  if (info.name == "ekf") return what.find("innovation covariance not positive-definite") != std::string::npos;
+  if (info.name == "ekf")
+    return what.find("innovation covariance not positive-definite") != std::string::npos;
   return false;
 }
 

@@ -76,8 +76,8 @@ void FuzzIsam(const std::uint8_t* data, std::size_t size) {
 void FuzzFormat(const std::uint8_t* data, std::size_t size) {
   static const char* kExtensions[] = {".g2o", ".graph", ".toro", ".isam", ".txt", ""};
   const char* ext = size == 0 ? "" : kExtensions[data[0] % 6];
-  const std::filesystem::path path = std::filesystem::temp_directory_path() /
-                                     ("loopbench_fuzz_" + std::to_string(getpid()) + ext);
+  const std::filesystem::path path =
+      std::filesystem::temp_directory_path() / ("loopbench_fuzz_" + std::to_string(getpid()) + ext);
   {
     std::ofstream out(path, std::ios::binary | std::ios::trunc);
     if (size > 1) out.write(reinterpret_cast<const char*>(data + 1), static_cast<std::streamsize>(size - 1));

@@ -130,7 +130,9 @@ TEST(ExtremeValues, HugeInformationSolvesToAFiniteChi2WithEveryEngine) {
       ++solved;
     }
   }
-  EXPECT_EQ(solved, 8);  // ceres x2, sgd x2, gauss-seidel, mlr; treemap and ekf on the landmark problem
+  // At least ceres x2, sgd x2, gauss-seidel, mlr; treemap and ekf on the landmark problem (engines that
+  // join the registry add to this).
+  EXPECT_GE(solved, 8);
 }
 
 // The registry's own check: an engine whose arithmetic overflows ends with an InputError naming the file
