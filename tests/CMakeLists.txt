@@ -80,6 +80,12 @@ loopbench_test(toro_test)
 loopbench_test(isam_test)
 loopbench_test(format_test)
 loopbench_test(extreme_values_test)
+# The fuzz harnesses (fuzz/) on the regression corpus tests/corpus/: inputs they once crashed or hung on.
+loopbench_test(corpus_replay_test)
+target_sources(corpus_replay_test PRIVATE ${PROJECT_SOURCE_DIR}/fuzz/harness_readers.cc
+                                          ${PROJECT_SOURCE_DIR}/fuzz/harness_engines.cc)
+target_include_directories(corpus_replay_test PRIVATE ${PROJECT_SOURCE_DIR}/fuzz)
+target_compile_definitions(corpus_replay_test PRIVATE LOOPBENCH_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/corpus")
 loopbench_test(initialise_test)
 loopbench_test(ground_truth_test loopbench_ceres_objects GTest::gmock)  # the module's internals
 # Ceres' optimum on the public M3500 and Intel files, read from ../shared/data (skipped without them).
