@@ -13,6 +13,7 @@ packages=(
   libosmesa6-dev libpng-dev libssl-dev libfreetype-dev fonts-dejavu-core
   python3-matplotlib
   ffmpeg ccache
+  clang-14 libclang-rt-14-dev hyperfine  # scripts/fuzz.sh (-DLOOPBENCH_FUZZ=ON); start-up timing
 )
 
 missing=()
