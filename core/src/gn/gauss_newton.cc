@@ -204,8 +204,24 @@ std::string GaussNewtonSummary::BriefReport() const {
   return line;
 }
 
+// Every index a term uses names a vertex: checked before the first chi2, which would read past the ends.
+static void CheckIndices(const Problem2D& problem) {
+  const int np = static_cast<int>(problem.poses.size()), nl = static_cast<int>(problem.points.size());
+  auto check = [&](int index, int size, const char* what) {
+    if (index < 0 || index >= size) {
+      throw std::invalid_argument(std::string("SolveGaussNewton: ") + what + " index out of range in " +
+                                  problem.source);
+    }
+  };
+  for (const PoseEdge& e : problem.edges) check(e.from, np, "pose"), check(e.to, np, "pose");
+  for (const Observation& o : problem.observations) check(o.pose, np, "pose"), check(o.point, nl, "point");
+  for (int p : problem.fixed_poses) check(p, np, "fixed pose");
+  for (int l : problem.fixed_points) check(l, nl, "fixed point");
+}
+
 GaussNewtonSummary SolveGaussNewton(const GaussNewtonOptions& options, Problem2D* problem) {
   if (std::string why; !options.IsValid(&why)) throw std::invalid_argument("SolveGaussNewton: " + why);
+  CheckIndices(*problem);
   const auto start = Clock::now();
   GaussNewtonSummary s;
   s.initial_chi2 = Chi2(*problem);
