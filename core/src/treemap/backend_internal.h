@@ -136,6 +136,7 @@ class Treemap::Impl {
   void PlaceNewLeaf(int leaf_node);
   bool KlRun(int lca);
   bool Joinable(int a, int b) const;
+  int JoinedVariables(int node) const;
   double JoinedLeafCost(int node) const;
   double WorstCostWith(int node, double worst, int top) const;
   std::vector<int> JoinPartners(int s) const;

@@ -38,14 +38,18 @@ bool Treemap::Impl::Joinable(int a, int b) const {
 // each leaf eliminates itself, less the marginalisable variables the join drops (those eliminated at the
 // node or privately in a leaf). The joined leaf passes up exactly what the node passes, so nothing above
 // it changes. Leaving out the leaves' private variables let joined leaves snowball past 100 variables.
-double Treemap::Impl::JoinedLeafCost(int node) const {
+int Treemap::Impl::JoinedVariables(int node) const {
   const Node& n = nodes_[node];
   int joined = n.stacked_variables;
   for (int c : n.child) {
     for (int v : nodes_[c].eliminated) joined += marginalizable_[v] ? 0 : 1;
   }
   for (int v : n.eliminated) joined -= marginalizable_[v];
-  return options_.join_factor * options_.cost(joined);
+  return joined;
+}
+
+double Treemap::Impl::JoinedLeafCost(int node) const {
+  return options_.join_factor * options_.cost(JoinedVariables(node));
 }
 
 // The worst-case cost of `top` (an ancestor of `node`, or node itself) if node's were `worst`.
@@ -120,7 +124,7 @@ void Treemap::Impl::JoinLeaves(int s, int d) {
     RefreshLists();
     parent = m.p;
   }
-  bookkeeping_spent_ += JoinedLeafCost(parent) / options_.join_factor;  // the QR of the join
+  bookkeeping_spent_ += options_.cost(JoinedVariables(parent));  // the QR of the join
   JoinSubtree(parent);
 }
 
