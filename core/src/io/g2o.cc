@@ -16,29 +16,17 @@
 namespace loopbench {
 namespace {
 
-using internal::ExpectAtLeastValues;
-using internal::ExpectValues;
 using internal::FormatDouble;
-using internal::ParseDouble;
-using internal::ParseId;
 using internal::Record;
 
 // g2o's readInformationMatrix order: row i, columns j >= i.
 Matrix3 UpperRowMajor3(const Record& r, std::size_t first) {
-  const double v0 = ParseDouble(r, first, "I11"), v1 = ParseDouble(r, first + 1, "I12");
-  const double v2 = ParseDouble(r, first + 2, "I13"), v3 = ParseDouble(r, first + 3, "I22");
-  const double v4 = ParseDouble(r, first + 4, "I23"), v5 = ParseDouble(r, first + 5, "I33");
-  Matrix3 info;
-  info << v0, v1, v2, v1, v3, v4, v2, v4, v5;
-  return info;
+  return internal::ParseSymmetric<3>(
+      r, first, {{"I11", 0, 0}, {"I12", 0, 1}, {"I13", 0, 2}, {"I22", 1, 1}, {"I23", 1, 2}, {"I33", 2, 2}});
 }
 
 Matrix2 UpperRowMajor2(const Record& r, std::size_t first) {
-  const double v0 = ParseDouble(r, first, "I11"), v1 = ParseDouble(r, first + 1, "I12");
-  const double v2 = ParseDouble(r, first + 2, "I22");
-  Matrix2 info;
-  info << v0, v1, v1, v2;
-  return info;
+  return internal::ParseSymmetric<2>(r, first, {{"I11", 0, 0}, {"I12", 0, 1}, {"I22", 1, 1}});
 }
 
 // An edges-only file's poses are set by composing EDGE_SE2 measurements outwards from the anchor, so every
@@ -85,50 +73,37 @@ std::string IgnoredG2oTag(const std::string& tag) {
 
 Problem2D ReadG2o(std::istream& in, const std::string& name, const ReadOptions& options,
                   ReadSummary* summary) {
-  ReadSummary local;
-  ReadSummary& seen = summary != nullptr ? *summary : local;
-  seen = ReadSummary{};
-  internal::RecordReader reader(in, name);
-  Problem2DBuilder builder(name);
-  Record r;
   bool has_vertices = false, has_edges = false;
-  while (reader.Next(&r)) {
-    const std::string& tag = r.tag();
-    has_vertices = has_vertices || tag == "VERTEX_SE2" || tag == "VERTEX_XY";
-    has_edges = has_edges || tag == "EDGE_SE2" || tag == "EDGE_SE2_XY";
-    if (tag == "VERTEX_SE2") {
-      ExpectValues(r, 4);
-      builder.AddPose(ParseId(r, 1, "id"),
-                      SE2(ParseDouble(r, 2, "x"), ParseDouble(r, 3, "y"), ParseDouble(r, 4, "theta")),
-                      r.line);
-    } else if (tag == "VERTEX_XY") {
-      ExpectValues(r, 3);
-      builder.AddPoint(ParseId(r, 1, "id"), Vector2(ParseDouble(r, 2, "x"), ParseDouble(r, 3, "y")), r.line);
-    } else if (tag == "EDGE_SE2") {
-      ExpectValues(r, 11);
-      const VertexId from = ParseId(r, 1, "from id"), to = ParseId(r, 2, "to id");
-      const SE2 z(ParseDouble(r, 3, "dx"), ParseDouble(r, 4, "dy"), ParseDouble(r, 5, "dtheta"));
-      builder.AddEdge(from, to, z, UpperRowMajor3(r, 6), r.line);
-    } else if (tag == "EDGE_SE2_XY") {
-      ExpectValues(r, 7);
-      const VertexId pose = ParseId(r, 1, "pose id"), point = ParseId(r, 2, "point id");
-      const Vector2 z(ParseDouble(r, 3, "dx"), ParseDouble(r, 4, "dy"));
-      builder.AddObservation(pose, point, z, UpperRowMajor2(r, 5), r.line);
-    } else if (tag == "FIX") {
-      ExpectAtLeastValues(r, 1);
-      for (std::size_t i = 1; i <= r.num_values(); ++i) builder.Fix(ParseId(r, i, "id"), r.line);
-    } else {
-      internal::HandleUnknownTag(r, options, &seen, IgnoredG2oTag(tag));
-    }
-  }
-  seen.lines = reader.lines();
+  Problem2DBuilder builder = internal::ReadRecords(
+      in, name, {}, summary, [&](const Record& r, Problem2DBuilder& b, ReadSummary& seen) {
+        const std::string& tag = r.tag();
+        has_vertices = has_vertices || tag == "VERTEX_SE2" || tag == "VERTEX_XY";
+        has_edges = has_edges || tag == "EDGE_SE2" || tag == "EDGE_SE2_XY";
+        if (tag == "VERTEX_SE2") {
+          internal::AddPoseVertex(r, &b);
+        } else if (tag == "VERTEX_XY") {
+          internal::ExpectValues(r, 3);
+          const VertexId id = internal::ParseId(r, 1, "id");
+          const auto [x, y] = internal::ParseDoubles(r, 2, {"x", "y"});
+          b.AddPoint(id, Vector2(x, y), r.line);
+        } else if (tag == "EDGE_SE2") {
+          internal::AddPoseEdge(r, UpperRowMajor3, &b);
+        } else if (tag == "EDGE_SE2_XY") {
+          internal::AddObservation(r, "point id", UpperRowMajor2, &b);
+        } else if (tag == "FIX") {
+          internal::ExpectAtLeastValues(r, 1);
+          for (std::size_t i = 1; i <= r.num_values(); ++i) b.Fix(internal::ParseId(r, i, "id"), r.line);
+        } else {
+          internal::HandleUnknownTag(r, options, &seen, IgnoredG2oTag(tag));
+        }
+      });
   if (has_vertices || !has_edges) {
     Problem2D problem = std::move(builder).Build();
     ValidateChi2(problem);
     return problem;
   }
   // Edges only: create the vertices the edges name, then set them along the pose-edge spanning tree.
-  seen.vertices_from_edges = true;
+  if (summary != nullptr) summary->vertices_from_edges = true;
   BuildOptions build;
   build.create_missing_vertices = true;
   Problem2D problem = std::move(builder).Build(build);
@@ -155,10 +130,7 @@ void WriteG2o(const Problem2D& problem, std::ostream& out) {
       }
     }
   }
-  for (const PoseVertex& pose : problem.poses) {
-    out << "VERTEX_SE2 " << pose.id << ' ' << FormatDouble(pose.estimate.x()) << ' '
-        << FormatDouble(pose.estimate.y()) << ' ' << FormatDouble(pose.estimate.theta()) << '\n';
-  }
+  for (const PoseVertex& pose : problem.poses) internal::WritePoseVertex(out, "VERTEX_SE2", pose);
   for (const PointVertex& point : problem.points) {
     out << "VERTEX_XY " << point.id << ' ' << FormatDouble(point.estimate.x()) << ' '
         << FormatDouble(point.estimate.y()) << '\n';
@@ -170,20 +142,12 @@ void WriteG2o(const Problem2D& problem, std::ostream& out) {
     out << '\n';
   }
   for (const PoseEdge& edge : problem.edges) {
-    const Matrix3& I = edge.information;
-    out << "EDGE_SE2 " << problem.poses[edge.from].id << ' ' << problem.poses[edge.to].id << ' '
-        << FormatDouble(edge.measurement.x()) << ' ' << FormatDouble(edge.measurement.y()) << ' '
-        << FormatDouble(edge.measurement.theta());
-    for (int row = 0; row < 3; ++row) {
-      for (int col = row; col < 3; ++col) out << ' ' << FormatDouble(I(row, col));
-    }
+    internal::WritePoseEdgeHead(out, "EDGE_SE2", problem, edge);
+    internal::WriteUpperTriangle(out, edge.information);
     out << '\n';
   }
   for (const Observation& obs : problem.observations) {
-    const Matrix2& I = obs.information;
-    out << "EDGE_SE2_XY " << problem.poses[obs.pose].id << ' ' << problem.points[obs.point].id << ' '
-        << FormatDouble(obs.measurement.x()) << ' ' << FormatDouble(obs.measurement.y()) << ' '
-        << FormatDouble(I(0, 0)) << ' ' << FormatDouble(I(0, 1)) << ' ' << FormatDouble(I(1, 1)) << '\n';
+    internal::WriteObservation(out, "EDGE_SE2_XY", problem, obs, obs.information);
   }
 }
 

@@ -15,10 +15,6 @@
 namespace loopbench {
 namespace {
 
-using internal::ExpectValues;
-using internal::FormatDouble;
-using internal::ParseDouble;
-using internal::ParseId;
 using internal::Record;
 
 // Some iSAM files write "(x, y, t)" and "{...}"; these characters only separate values.
@@ -26,17 +22,15 @@ constexpr std::string_view kIsamPunctuation = "(){},";
 
 // Upper-triangular square-root information R (sxx sxy sxt syy syt stt) -> Omega = R^T R.
 Matrix3 SqrtInformation3(const Record& r, std::size_t first) {
-  const double sxx = ParseDouble(r, first, "sxx"), sxy = ParseDouble(r, first + 1, "sxy");
-  const double sxt = ParseDouble(r, first + 2, "sxt"), syy = ParseDouble(r, first + 3, "syy");
-  const double syt = ParseDouble(r, first + 4, "syt"), stt = ParseDouble(r, first + 5, "stt");
+  const auto [sxx, sxy, sxt, syy, syt, stt] =
+      internal::ParseDoubles(r, first, {"sxx", "sxy", "sxt", "syy", "syt", "stt"});
   Matrix3 R;
   R << sxx, sxy, sxt, 0.0, syy, syt, 0.0, 0.0, stt;
   return R.transpose() * R;
 }
 
 Matrix2 SqrtInformation2(const Record& r, std::size_t first) {
-  const double sxx = ParseDouble(r, first, "sxx"), sxy = ParseDouble(r, first + 1, "sxy");
-  const double syy = ParseDouble(r, first + 2, "syy");
+  const auto [sxx, sxy, syy] = internal::ParseDoubles(r, first, {"sxx", "sxy", "syy"});
   Matrix2 R;
   R << sxx, sxy, 0.0, syy;
   return R.transpose() * R;
@@ -57,30 +51,18 @@ Eigen::Matrix<double, N, N> SqrtOf(const Eigen::Matrix<double, N, N>& informatio
 
 Problem2D ReadIsam(std::istream& in, const std::string& name, const ReadOptions& options,
                    ReadSummary* summary) {
-  ReadSummary local;
-  ReadSummary& seen = summary != nullptr ? *summary : local;
-  seen = ReadSummary{};
-  internal::RecordReader reader(in, name, kIsamPunctuation);
-  Problem2DBuilder builder(name);
-  Record r;
-  while (reader.Next(&r)) {
-    const std::string& tag = r.tag();
-    if (tag == "ODOMETRY" || tag == "EDGE2") {
-      ExpectValues(r, 11);
-      const VertexId from = ParseId(r, 1, "from id"), to = ParseId(r, 2, "to id");
-      const double dx = ParseDouble(r, 3, "dx"), dy = ParseDouble(r, 4, "dy");
-      const double dtheta = ParseDouble(r, 5, "dtheta");
-      builder.AddEdge(from, to, SE2(dx, dy, dtheta), SqrtInformation3(r, 6), r.line);
-    } else if (tag == "LANDMARK") {
-      ExpectValues(r, 7);
-      const VertexId pose = ParseId(r, 1, "pose id"), point = ParseId(r, 2, "landmark id");
-      const double dx = ParseDouble(r, 3, "dx"), dy = ParseDouble(r, 4, "dy");
-      builder.AddObservation(pose, point, Vector2(dx, dy), SqrtInformation2(r, 5), r.line);
-    } else {
-      internal::HandleUnknownTag(r, options, &seen);
-    }
-  }
-  seen.lines = reader.lines();
+  Problem2DBuilder builder =
+      internal::ReadRecords(in, name, kIsamPunctuation, summary,
+                            [&options](const Record& r, Problem2DBuilder& b, ReadSummary& seen) {
+                              const std::string& tag = r.tag();
+                              if (tag == "ODOMETRY" || tag == "EDGE2") {
+                                internal::AddPoseEdge(r, SqrtInformation3, &b);
+                              } else if (tag == "LANDMARK") {
+                                internal::AddObservation(r, "landmark id", SqrtInformation2, &b);
+                              } else {
+                                internal::HandleUnknownTag(r, options, &seen);
+                              }
+                            });
   BuildOptions build;
   build.create_missing_vertices = true;
   build.shared_id_space = false;
@@ -101,19 +83,12 @@ void WriteIsam(const Problem2D& problem, std::ostream& out) {
   for (std::size_t e = 0; e < problem.edges.size(); ++e) {
     const PoseEdge& edge = problem.edges[e];
     const Matrix3 R = SqrtOf<3>(edge.information, problem, edge.line);
-    out << (odometry[e] ? "ODOMETRY " : "EDGE2 ") << problem.poses[edge.from].id << ' '
-        << problem.poses[edge.to].id << ' ' << FormatDouble(edge.measurement.x()) << ' '
-        << FormatDouble(edge.measurement.y()) << ' ' << FormatDouble(edge.measurement.theta());
-    for (int row = 0; row < 3; ++row) {
-      for (int col = row; col < 3; ++col) out << ' ' << FormatDouble(R(row, col));
-    }
+    internal::WritePoseEdgeHead(out, odometry[e] ? "ODOMETRY" : "EDGE2", problem, edge);
+    internal::WriteUpperTriangle(out, R);
     out << '\n';
   }
   for (const Observation& obs : problem.observations) {
-    const Matrix2 R = SqrtOf<2>(obs.information, problem, obs.line);
-    out << "LANDMARK " << problem.poses[obs.pose].id << ' ' << problem.points[obs.point].id << ' '
-        << FormatDouble(obs.measurement.x()) << ' ' << FormatDouble(obs.measurement.y()) << ' '
-        << FormatDouble(R(0, 0)) << ' ' << FormatDouble(R(0, 1)) << ' ' << FormatDouble(R(1, 1)) << '\n';
+    internal::WriteObservation(out, "LANDMARK", problem, obs, SqrtOf<2>(obs.information, problem, obs.line));
   }
 }
 

@@ -137,6 +137,29 @@ VertexId ParseId(const Record& record, std::size_t i, const char* what) {
   return value;
 }
 
+void AddPoseVertex(const Record& record, Problem2DBuilder* builder) {
+  ExpectValues(record, 4);
+  const VertexId id = ParseId(record, 1, "id");
+  const auto [x, y, theta] = ParseDoubles(record, 2, {"x", "y", "theta"});
+  builder->AddPose(id, SE2(x, y, theta), record.line);
+}
+
+void AddPoseEdge(const Record& record, Matrix3 (*information)(const Record&, std::size_t),
+                 Problem2DBuilder* builder) {
+  ExpectValues(record, 11);
+  const VertexId from = ParseId(record, 1, "from id"), to = ParseId(record, 2, "to id");
+  const auto [dx, dy, dtheta] = ParseDoubles(record, 3, {"dx", "dy", "dtheta"});
+  builder->AddEdge(from, to, SE2(dx, dy, dtheta), information(record, 6), record.line);
+}
+
+void AddObservation(const Record& record, const char* point,
+                    Matrix2 (*information)(const Record&, std::size_t), Problem2DBuilder* builder) {
+  ExpectValues(record, 7);
+  const VertexId pose = ParseId(record, 1, "pose id"), point_id = ParseId(record, 2, point);
+  const auto [dx, dy] = ParseDoubles(record, 3, {"dx", "dy"});
+  builder->AddObservation(pose, point_id, Vector2(dx, dy), information(record, 5), record.line);
+}
+
 void HandleUnknownTag(const Record& record, const ReadOptions& options, ReadSummary* summary,
                       const std::string& ignored) {
   if (options.strict) record.Fail("unknown tag '" + record.tag() + "' (strict mode)");
@@ -177,6 +200,30 @@ void WriteOutputFile(const std::string& path, const std::function<void(std::ostr
     const int error = errno;
     throw InputError(path, 0, SystemError("cannot write file", error));
   }
+}
+
+void WritePoseVertex(std::ostream& out, const char* tag, const PoseVertex& pose) {
+  out << tag << ' ' << pose.id << ' ' << FormatDouble(pose.estimate.x()) << ' '
+      << FormatDouble(pose.estimate.y()) << ' ' << FormatDouble(pose.estimate.theta()) << '\n';
+}
+
+void WritePoseEdgeHead(std::ostream& out, const char* tag, const Problem2D& problem, const PoseEdge& edge) {
+  out << tag << ' ' << problem.poses[edge.from].id << ' ' << problem.poses[edge.to].id << ' '
+      << FormatDouble(edge.measurement.x()) << ' ' << FormatDouble(edge.measurement.y()) << ' '
+      << FormatDouble(edge.measurement.theta());
+}
+
+void WriteUpperTriangle(std::ostream& out, const Matrix3& m) {
+  for (int row = 0; row < 3; ++row) {
+    for (int col = row; col < 3; ++col) out << ' ' << FormatDouble(m(row, col));
+  }
+}
+
+void WriteObservation(std::ostream& out, const char* tag, const Problem2D& problem, const Observation& obs,
+                      const Matrix2& m) {
+  out << tag << ' ' << problem.poses[obs.pose].id << ' ' << problem.points[obs.point].id << ' '
+      << FormatDouble(obs.measurement.x()) << ' ' << FormatDouble(obs.measurement.y()) << ' '
+      << FormatDouble(m(0, 0)) << ' ' << FormatDouble(m(0, 1)) << ' ' << FormatDouble(m(1, 1)) << '\n';
 }
 
 std::string FormatDouble(double value) {
