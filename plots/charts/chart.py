@@ -27,7 +27,6 @@ directory):
 Exit status: 0 ok, 2 bad usage, 3 bad input (a data file or a path in it missing), 4 matplotlib missing.
 """
 
-import argparse
 import os
 import sys
 
@@ -100,17 +99,11 @@ def draw(ax, spec, data_dir):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("spec")
-    parser.add_argument("out")
-    parser.add_argument("--data", default=".", help="directory the series' files are relative to")
-    args = parser.parse_args()
-    lbcharts.require_matplotlib("chart")
-    spec = lbcharts.load_json(args.spec)
+    data_option = ("--data", {"default": ".", "help": "directory the series' files are relative to"})
+    args, spec = lbcharts.start(__doc__, "chart", "spec", [data_option])
     if not spec.get("series"):
         sys.stderr.write("error: %s: no series\n" % args.spec)
         sys.exit(lbcharts.EXIT_BAD_INPUT)
-    lbcharts.style()
     fig, ax = lbcharts.plt.subplots(figsize=tuple(spec.get("size", [8, 4])), layout="constrained")
     draw(ax, spec, args.data)
     files = [args.spec] + [os.path.join(args.data, s["file"]) for s in spec["series"]]

@@ -6,6 +6,7 @@ give the same bytes with the same matplotlib. The colours are matplotlib's tab10
 maps (plots/include/loopbench/plots/scene.h), so an engine has one colour everywhere.
 """
 
+import argparse
 import json
 import os
 import sys
@@ -48,6 +49,22 @@ def require_matplotlib(program):
             "/usr/bin/python3); chart skipped\n" % program
         )
         sys.exit(EXIT_MISSING_TOOL)
+
+
+def start(doc, program, source, options=()):
+    """The start every chart script shares: parses the command line (`source`, a JSON file, then `out`,
+    then `options`, (flag, argparse keywords) pairs), checks matplotlib, loads the JSON and sets the style.
+    Returns (args, data)."""
+    parser = argparse.ArgumentParser(description=doc.split("\n\n")[0])
+    parser.add_argument(source)
+    parser.add_argument("out")
+    for flag, keywords in options:
+        parser.add_argument(flag, **keywords)
+    args = parser.parse_args()
+    require_matplotlib(program)
+    data = load_json(getattr(args, source))
+    style()
+    return args, data
 
 
 def style():

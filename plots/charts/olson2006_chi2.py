@@ -10,7 +10,6 @@ the JSON's (olson2006 thins them to about 20 points per decade); the start (iter
 a log axis and is given in the title instead.
 """
 
-import argparse
 import os
 import sys
 
@@ -19,16 +18,10 @@ import lbcharts  # noqa: E402
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("comparison")
-    parser.add_argument("out")
-    parser.add_argument("--budgets", default="", help="comma-separated seconds")
-    args = parser.parse_args()
-    lbcharts.require_matplotlib("olson2006_chi2")
-    c = lbcharts.load_json(args.comparison)
+    budgets_option = ("--budgets", {"default": "", "help": "comma-separated seconds"})
+    args, c = lbcharts.start(__doc__, "olson2006_chi2", "comparison", [budgets_option])
     budgets = [float(b) for b in args.budgets.split(",") if b]
 
-    lbcharts.style()
     plt = lbcharts.plt
     fig, (by_time, by_iteration) = plt.subplots(1, 2, figsize=(10, 4), sharey=True, layout="constrained")
     chi2_star = c["chi2_star"]

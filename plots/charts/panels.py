@@ -12,7 +12,6 @@ of chi2, iterations and seconds. Cells without a panel stay empty. The maps are 
 (figure size from the panels' size), so lines stay as the renderer drew them.
 """
 
-import argparse
 import os
 import sys
 
@@ -36,16 +35,8 @@ def subtitle(p):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("manifest")
-    parser.add_argument("out")
-    parser.add_argument("--title", default=None)
-    args = parser.parse_args()
-    lbcharts.require_matplotlib("panels")
-    m = lbcharts.load_json(args.manifest)
+    args, m = lbcharts.start(__doc__, "panels", "manifest", [("--title", {"default": None})])
     base = os.path.dirname(os.path.abspath(args.manifest))
-
-    lbcharts.style()
     plt = lbcharts.plt
     images = {}
     for p in m["panels"]:
