@@ -199,8 +199,7 @@ PowerFit FitPower(const std::vector<double>& x, const std::vector<double>& y) {
 }
 
 std::string Run(const Options& o) {
-  const std::filesystem::path dir(o.out_dir);
-  std::filesystem::create_directories(dir);
+  const std::filesystem::path dir = experiments::OutputDirectory(o.out_dir);
   json worlds = json::array();
   std::string ekf_skip, cekf_skip, ceres_skip_world;
   double ceres_prev_seconds = 0, ceres_prev_n = 0;

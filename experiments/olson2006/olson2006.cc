@@ -12,6 +12,7 @@
 #include <optional>
 #include <sstream>
 
+#include "levels.h"
 #include "loopbench/ceres/ground_truth.h"
 #include "loopbench/engine/registry.h"
 #include "loopbench/experiments/run_support.h"
@@ -30,7 +31,6 @@ namespace loopbench::olson2006 {
 namespace {
 
 using nlohmann::json;
-constexpr double kLevels[] = {10.0, 2.0, 1.1};  // multiples of chi2*
 
 struct Input {
   std::string name;
@@ -73,23 +73,6 @@ json ThinTrace(const json& trace) {
     }
   }
   return thin;
-}
-
-json TimesToLevels(const std::vector<TracePoint>& trace, double chi2_star) {
-  json levels = json::object();
-  for (double level : kLevels) {
-    json hit = nullptr;
-    for (const TracePoint& t : trace) {
-      if (t.chi2 <= level * chi2_star) {
-        hit = {{"seconds", t.seconds}, {"iteration", t.iteration}};
-        break;
-      }
-    }
-    std::ostringstream key;
-    key << level << "x";
-    levels[key.str()] = hit;
-  }
-  return levels;
 }
 
 double ChiStar(const Problem2D& problem, const Options& o, json* record) {
@@ -223,14 +206,6 @@ Input FromFile(const std::string& path) {
           path};
 }
 
-std::string Cell(const json& j) {
-  if (j.is_null()) return "—";
-  std::ostringstream s;
-  s.precision(3);
-  s << j["seconds"].get<double>() << " s (" << j["iteration"].get<int>() << ")";
-  return s.str();
-}
-
 // Part (3): the seed's scale claim (1 M poses, 2 M constraints, 176 MB): generate, then time SGD passes.
 json Scale(const Options& o) {
   const double rss_before = experiments::PeakRssMegabytes();
@@ -312,8 +287,7 @@ json ToJson(const Options& o) {
 }
 
 std::string Run(const Options& o) {
-  const std::filesystem::path dir(o.out_dir);
-  std::filesystem::create_directories(dir);
+  const std::filesystem::path dir = experiments::OutputDirectory(o.out_dir);
   std::ostringstream md;
   md.precision(6);
   md << "| input | chi2* | engine | time to 10x | time to 2x | time to 1.1x | final chi2 (iterations, s) |\n"
@@ -352,8 +326,7 @@ std::string Run(const Options& o) {
     for (const char* engine : {"gauss-seidel", "mlr", "sgd"}) {
       const json& e = r["engines"][engine];
       md << "| " << in.name << " | " << r["chi2_star"].get<double>() << " | " << engine << " | "
-         << Cell(e["time_to_level"]["10x"]) << " | " << Cell(e["time_to_level"]["2x"]) << " | "
-         << Cell(e["time_to_level"]["1.1x"]) << " | " << e["final_chi2"].get<double>() << " ("
+         << LevelCells(e["time_to_level"]) << " | " << e["final_chi2"].get<double>() << " ("
          << e["iterations"].get<int>() << ", " << e["seconds"].get<double>() << ") |\n";
     }
     for (const auto& [label, j] : {std::pair{"sgd then ceres", r["engines"]["sgd"]["then_ceres"]},

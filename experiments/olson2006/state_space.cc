@@ -13,6 +13,7 @@
 #include <optional>
 #include <sstream>
 
+#include "levels.h"
 #include "loopbench/ceres/ground_truth.h"
 #include "loopbench/experiments/run_support.h"
 #include "loopbench/io/format.h"
@@ -53,12 +54,6 @@ json Thin(const json& rows) {
   return thin;
 }
 
-json FirstAtOrBelow(const json& rows, double level) {
-  for (const json& r : rows)
-    if (r["chi2"].get<double>() <= level) return {{"seconds", r["seconds"]}, {"iteration", r["iteration"]}};
-  return nullptr;
-}
-
 // One state on one input: the full trace with the worst constraint per row, and its summary.
 json RunState(State state, const Problem2D& start, double chi2_star, const Options& o) {
   Problem2D p = start;
@@ -70,7 +65,9 @@ json RunState(State state, const Problem2D& start, double chi2_star, const Optio
   sgd.stopping.max_iterations = o.state_space_max_iterations;
   double peak_increase = 0.0;
   int peak_iteration = 0;
+  std::vector<TracePoint> trace;  // as observed, for TimesToLevels
   sgd.stopping.observer = [&](const TracePoint& t) {
+    trace.push_back(t);
     const std::vector<double> now = EdgeChi2(p);
     double worst = 0.0, increase = 0.0;
     for (size_t e = 0; e < now.size(); ++e) {
@@ -92,12 +89,6 @@ json RunState(State state, const Problem2D& start, double chi2_star, const Optio
     increases += rows[i]["chi2"].get<double>() > rows[i - 1]["chi2"].get<double>();
     highest = std::max(highest, rows[i]["chi2"].get<double>());
   }
-  json levels = json::object();
-  for (double level : {10.0, 2.0, 1.1}) {
-    std::ostringstream key;
-    key << level << "x";
-    levels[key.str()] = FirstAtOrBelow(rows, level * chi2_star);
-  }
   const double edges = static_cast<double>(std::max<size_t>(1, p.edges.size()));
   return {{"state", ToString(state)},
           {"iterations", s.iterations},
@@ -105,7 +96,7 @@ json RunState(State state, const Problem2D& start, double chi2_star, const Optio
           {"stop_reason", s.stop_reason},
           {"final_chi2", s.final_chi2},
           {"final_over_chi2_star", s.final_chi2 / chi2_star},
-          {"time_to_level", levels},
+          {"time_to_level", TimesToLevels(trace, chi2_star)},
           {"chi2_increases", increases},
           {"highest_chi2_after_start", highest},
           {"max_edge_chi2_start", rows.front()["max_edge_chi2"]},
@@ -202,19 +193,10 @@ json Scaling(const Options& o) {
   return out;
 }
 
-std::string Level(const json& j) {
-  if (j.is_null()) return "—";
-  std::ostringstream s;
-  s.precision(3);
-  s << j["seconds"].get<double>() << " s (" << j["iteration"].get<int>() << ")";
-  return s.str();
-}
-
 }  // namespace
 
 std::string RunStateSpace(const Options& o) {
-  const std::filesystem::path dir(o.out_dir);
-  std::filesystem::create_directories(dir);
+  const std::filesystem::path dir = experiments::OutputDirectory(o.out_dir);
   std::ostringstream md;
   md.precision(4);
   md << "| input | state | chi2 / chi2* at end (iterations, s) | to 10x | to 2x | to 1.1x | chi2 rises | "
@@ -226,8 +208,7 @@ std::string RunStateSpace(const Options& o) {
       const json& s = r["states"][ToString(state)];
       md << "| " << r["input"].get<std::string>() << " | " << ToString(state) << " | "
          << s["final_over_chi2_star"].get<double>() << " (" << s["iterations"].get<int>() << ", "
-         << s["seconds"].get<double>() << ") | " << Level(s["time_to_level"]["10x"]) << " | "
-         << Level(s["time_to_level"]["2x"]) << " | " << Level(s["time_to_level"]["1.1x"]) << " | "
+         << s["seconds"].get<double>() << ") | " << LevelCells(s["time_to_level"]) << " | "
          << s["chi2_increases"].get<int>() << " | " << s["max_edge_chi2_start"].get<double>() << ", "
          << s["max_edge_chi2_final"].get<double>() << " | " << s["peak_max_edge_chi2_increase"].get<double>()
          << " (iteration " << s["peak_increase_iteration"].get<int>() << ") | "

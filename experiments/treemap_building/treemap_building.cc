@@ -6,8 +6,8 @@
 #include <nlohmann/json.hpp>
 
 #include "analysis.h"
-#include "loopbench/experiments/run_support.h"
 #include "loopbench/ceres/ground_truth.h"
+#include "loopbench/experiments/run_support.h"
 #include "loopbench/io/format.h"
 #include "loopbench/model/chi2.h"
 #include "loopbench/model/input_error.h"
@@ -150,8 +150,7 @@ json ToJson(const Options& o) {
 }
 
 std::string Run(const Options& o) {
-  const std::filesystem::path dir(o.out_dir);
-  std::filesystem::create_directories(dir);
+  const std::filesystem::path dir = experiments::OutputDirectory(o.out_dir);
   Input in = LoadInput(o);
   const std::vector<Step> steps = RobotSteps(in.problem);
   const json provenance = CollectProvenance({in.path, in.seed, o.command_line});

@@ -43,6 +43,12 @@ void Progress(const std::string& program, const std::string& line) {
   if (isatty(STDERR_FILENO) && std::getenv("CI") == nullptr) std::cerr << program << ": " << line << "\n";
 }
 
+std::filesystem::path OutputDirectory(const std::string& dir) {
+  std::filesystem::path path(dir);
+  std::filesystem::create_directories(path);
+  return path;
+}
+
 void WriteJson(const std::filesystem::path& path, const nlohmann::json& j, int indent) {
   std::ofstream out(path);
   if (!out) throw InputError(path.string(), 0, "cannot open for writing");

@@ -18,6 +18,8 @@ double PeakRssMegabytes();
 double CurrentRssMegabytes();
 // "program: line" on stderr, only when stderr is a terminal and CI is not set.
 void Progress(const std::string& program, const std::string& line);
+// `dir` as a path, created with its parents when missing (std::filesystem::create_directories).
+std::filesystem::path OutputDirectory(const std::string& dir);
 // The JSON (indented by `indent`, -1: on one line) and a newline; throws InputError naming the path when it
 // cannot be written.
 void WriteJson(const std::filesystem::path& path, const nlohmann::json& j, int indent = 1);
