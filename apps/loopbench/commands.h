@@ -8,6 +8,11 @@
 #include <stdexcept>
 #include <string>
 
+#include "loopbench/sim/building.h"
+#include "loopbench/sim/manhattan.h"
+#include "loopbench/sim/million.h"
+#include "loopbench/sim/small_world.h"
+
 namespace loopbench::cli {
 
 // A valid command line that asks for something impossible (exit 2).
@@ -72,10 +77,8 @@ struct ConvertCommandOptions {
 int RunConvert(const ConvertCommandOptions& options);
 
 struct GenerateSmallCommandOptions {
-  int poses = 200;
-  int landmarks = 0;
-  std::uint64_t seed = 1;
-  std::string out;  // directory
+  SmallWorldOptions world;  // --poses, --landmarks, --seed
+  std::string out;          // directory
   std::string command_line;
 };
 int RunGenerateSmall(const GenerateSmallCommandOptions& options);
@@ -83,11 +86,8 @@ int RunGenerateSmall(const GenerateSmallCommandOptions& options);
 // loopbench generate manhattan: Olson's Manhattan world (sim/manhattan.h) -> DIR/world.g2o (dead
 // reckoning), DIR/truth.g2o (ground truth, same edges), DIR/world.json (options, stats, M3500 reference).
 struct GenerateManhattanCommandOptions {
-  int poses = 3500;
-  std::uint64_t seed = 1;
-  double extra_rotation_sigma = 0.0;  // rad (M3500a/b/c: 0.1, 0.2, 0.3)
-  bool newer_first = false;           // closures stored newer -> older (M3500: older -> newer)
-  std::string out;                    // directory
+  ManhattanOptions world;  // --poses, --seed, --extra-rotation-sigma, --newer-first
+  std::string out;         // directory
   std::string command_line;
 };
 int RunGenerateManhattan(const GenerateManhattanCommandOptions& options);
@@ -96,9 +96,8 @@ int RunGenerateManhattan(const GenerateManhattanCommandOptions& options);
 // (dead reckoning), DIR/truth.g2o (ground truth, same edges), DIR/plan.json (floor plan for render --plan),
 // DIR/world.json (options, stats, the DLR reference numbers, provenance).
 struct GenerateBuildingCommandOptions {
-  std::uint64_t seed = 1;
-  int laps = 1;
-  std::string out;  // directory
+  BuildingOptions world;  // --seed, --laps
+  std::string out;        // directory
   std::string command_line;
 };
 int RunGenerateBuilding(const GenerateBuildingCommandOptions& options);
@@ -108,10 +107,8 @@ int RunGenerateBuilding(const GenerateBuildingCommandOptions& options);
 // DIR/plan.json (the ground floors; each tower's ground and upper story under "stories"), DIR/world.json
 // (options, stats, the original run's numbers, provenance).
 struct GenerateMillionCommandOptions {
-  std::uint64_t seed = 2;
-  int towers = 4;
-  int stories = 100;
-  std::string out;  // directory
+  MillionOptions world;  // --seed, --towers, --stories
+  std::string out;       // directory
   std::string command_line;
 };
 int RunGenerateMillion(const GenerateMillionCommandOptions& options);

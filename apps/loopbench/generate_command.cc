@@ -4,36 +4,43 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
-#include "commands.h"
-#include "common.h"
+#include "generate_common.h"
 #include "loopbench/io/g2o.h"
 #include "loopbench/model/chi2.h"
 #include "loopbench/model/input_error.h"
 #include "loopbench/report/provenance.h"
-#include "loopbench/sim/building.h"
-#include "loopbench/sim/manhattan.h"
-#include "loopbench/sim/small_world.h"
 
 namespace loopbench::cli {
+namespace {
+
+// Writes DIR/world.g2o (the problem as generated, at dead reckoning) and DIR/truth.g2o (the same graph with
+// the true poses, and points, as its estimate); returns the truth.
+Problem2D WriteWorld(const std::string& dir, const Problem2D& problem, const std::vector<SE2>& poses,
+                     const std::vector<Vector2>& points = {}) {
+  WriteG2oFile(problem, (std::filesystem::path(dir) / "world.g2o").string());
+  Problem2D truth = problem;
+  for (size_t i = 0; i < truth.poses.size(); ++i) truth.poses[i].estimate = poses[i];
+  for (size_t i = 0; i < points.size(); ++i) truth.points[i].estimate = points[i];
+  WriteG2oFile(truth, (std::filesystem::path(dir) / "truth.g2o").string());
+  return truth;
+}
+
+}  // namespace
+
+void FinishWorld(nlohmann::json info, const std::string& dir, std::uint64_t seed,
+                 const std::string& command_line) {
+  const std::filesystem::path path(dir);
+  info["provenance"] = CollectProvenance({"", seed, command_line});
+  WriteText((path / "world.json").string(), info.dump(2) + "\n");
+  Progress("loopbench generate " + info["world"].get<std::string>() + ": wrote " +
+           (path / "world.g2o").string());
+}
 
 int RunGenerateSmall(const GenerateSmallCommandOptions& o) {
-  SmallWorldOptions options;
-  options.poses = o.poses;
-  options.landmarks = o.landmarks;
-  options.seed = o.seed;
-  if (std::string why; !options.IsValid(&why)) throw UsageError(why);
-
-  MakeOutputDirectory(o.out);
-
+  const SmallWorldOptions& options = o.world;
+  StartWorld(options, o.out);
   SmallWorld world = GenerateSmallWorld(options);
-  const std::string world_path = (std::filesystem::path(o.out) / "world.g2o").string();
-  const std::string truth_path = (std::filesystem::path(o.out) / "truth.g2o").string();
-  WriteG2oFile(world.problem, world_path);
-
-  Problem2D truth = world.problem;
-  for (size_t i = 0; i < truth.poses.size(); ++i) truth.poses[i].estimate = world.true_poses[i];
-  for (size_t i = 0; i < truth.points.size(); ++i) truth.points[i].estimate = world.true_points[i];
-  WriteG2oFile(truth, truth_path);
+  const Problem2D truth = WriteWorld(o.out, world.problem, world.true_poses, world.true_points);
 
   nlohmann::json info;
   info["world"] = "small";
@@ -52,76 +59,36 @@ int RunGenerateSmall(const GenerateSmallCommandOptions& o) {
   info["chi2_dead_reckoning"] = Chi2(world.problem);
   info["chi2_ground_truth"] = Chi2(truth);
   info["files"] = {{"world", "world.g2o"}, {"truth", "truth.g2o"}};
-  info["provenance"] = CollectProvenance({"", o.seed, o.command_line});
-  WriteText((std::filesystem::path(o.out) / "world.json").string(), info.dump(2) + "\n");
-  Progress("loopbench generate small: wrote " + world_path);
+  FinishWorld(info, o.out, options.seed, o.command_line);
   return 0;
 }
 
 int RunGenerateManhattan(const GenerateManhattanCommandOptions& o) {
-  ManhattanOptions options;
-  options.poses = o.poses;
-  options.seed = o.seed;
-  options.extra_rotation_sigma = o.extra_rotation_sigma;
-  options.newer_first = o.newer_first;
-  if (std::string why; !options.IsValid(&why)) throw UsageError(why);
+  StartWorld(o.world, o.out);
+  const ManhattanWorld world = GenerateManhattan(o.world);
+  const Problem2D truth = WriteWorld(o.out, world.problem, world.true_poses);
 
-  MakeOutputDirectory(o.out);
-
-  const ManhattanWorld world = GenerateManhattan(options);
-  const std::string world_path = (std::filesystem::path(o.out) / "world.g2o").string();
-  const std::string truth_path = (std::filesystem::path(o.out) / "truth.g2o").string();
-  WriteG2oFile(world.problem, world_path);
-  Problem2D truth = world.problem;
-  for (size_t i = 0; i < truth.poses.size(); ++i) truth.poses[i].estimate = world.true_poses[i];
-  WriteG2oFile(truth, truth_path);
-
-  nlohmann::json info;
-  info["world"] = "manhattan";
-  info["options"] = options.ToJson();
-  info["stats"] = world.stats.ToJson();
-  info["reference"] = M3500ReferenceStats();
+  nlohmann::json info = WorldInfo("manhattan", o.world, world.stats, M3500ReferenceStats());
   info["chi2_dead_reckoning"] = Chi2(world.problem);
   info["chi2_ground_truth"] = Chi2(truth);
   info["residuals"] = 3 * world.problem.edges.size();
   info["files"] = {{"world", "world.g2o"}, {"truth", "truth.g2o"}};
-  info["provenance"] = CollectProvenance({"", o.seed, o.command_line});
-  WriteText((std::filesystem::path(o.out) / "world.json").string(), info.dump(2) + "\n");
-  Progress("loopbench generate manhattan: wrote " + world_path);
+  FinishWorld(info, o.out, o.world.seed, o.command_line);
   return 0;
 }
 
 int RunGenerateBuilding(const GenerateBuildingCommandOptions& o) {
-  BuildingOptions options;
-  options.seed = o.seed;
-  options.laps = o.laps;
-  if (std::string why; !options.IsValid(&why)) throw UsageError(why);
+  StartWorld(o.world, o.out);
+  const BuildingWorld world = GenerateBuilding(o.world);
+  const Problem2D truth = WriteWorld(o.out, world.problem, world.true_poses, world.true_landmarks);
+  WriteText((std::filesystem::path(o.out) / "plan.json").string(), FloorPlanJson(world.plan).dump() + "\n");
 
-  MakeOutputDirectory(o.out);
-
-  const BuildingWorld world = GenerateBuilding(options);
-  const std::filesystem::path dir(o.out);
-  const std::string world_path = (dir / "world.g2o").string();
-  WriteG2oFile(world.problem, world_path);
-  Problem2D truth = world.problem;
-  for (size_t i = 0; i < truth.poses.size(); ++i) truth.poses[i].estimate = world.true_poses[i];
-  for (size_t i = 0; i < truth.points.size(); ++i) truth.points[i].estimate = world.true_landmarks[i];
-  WriteG2oFile(truth, (dir / "truth.g2o").string());
-  WriteText((dir / "plan.json").string(), FloorPlanJson(world.plan).dump() + "\n");
-
-  nlohmann::json info;
-  info["world"] = "building";
-  info["options"] = options.ToJson();
-  info["stats"] = world.stats.ToJson();
-  info["reference"] = DlrReferenceStats();
-  const Chi2Breakdown chi2_truth = EvaluateChi2(truth);
+  nlohmann::json info = WorldInfo("building", o.world, world.stats, DlrReferenceStats());
   info["chi2_dead_reckoning"] = Chi2(world.problem);
-  info["chi2_ground_truth"] = chi2_truth.total();
+  info["chi2_ground_truth"] = EvaluateChi2(truth).total();
   info["residuals"] = 3 * world.problem.edges.size() + 2 * world.problem.observations.size();
   info["files"] = {{"world", "world.g2o"}, {"truth", "truth.g2o"}, {"plan", "plan.json"}};
-  info["provenance"] = CollectProvenance({"", o.seed, o.command_line});
-  WriteText((dir / "world.json").string(), info.dump(2) + "\n");
-  Progress("loopbench generate building: wrote " + world_path);
+  FinishWorld(info, o.out, o.world.seed, o.command_line);
   return 0;
 }
 

@@ -5,15 +5,13 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <nlohmann/json.hpp>
 
-#include "commands.h"
-#include "common.h"
+#include "generate_common.h"
 #include "loopbench/geometry/angles.h"
 #include "loopbench/model/input_error.h"
 #include "loopbench/model/residuals.h"
-#include "loopbench/report/provenance.h"
-#include "loopbench/sim/million.h"
 
 namespace loopbench::cli {
 namespace {
@@ -29,22 +27,17 @@ class G2oStream {
   ~G2oStream() { Flush(); }
 
   void Pose(std::int64_t id, const SE2& x) {
-    Text("VERTEX_SE2 ");
-    Int(id);
+    Head("VERTEX_SE2", {id});
     Num(x.x()), Num(x.y()), Num(NormalizeAngle(x.theta()));
     End();
   }
   void Point(std::int64_t id, const Vector2& p) {
-    Text("VERTEX_XY ");
-    Int(id);
+    Head("VERTEX_XY", {id});
     Num(p.x()), Num(p.y());
     End();
   }
   void Edge(std::int64_t from, std::int64_t to, const SE2& z, const Matrix3& info) {
-    Text("EDGE_SE2 ");
-    Int(from);
-    buffer_ += ' ';
-    Int(to);
+    Head("EDGE_SE2", {from, to});
     Num(z.x()), Num(z.y()), Num(z.theta());
     for (int r = 0; r < 3; ++r) {
       for (int c = r; c < 3; ++c) Num(info(r, c));
@@ -52,10 +45,7 @@ class G2oStream {
     End();
   }
   void Observation(std::int64_t pose, std::int64_t point, const Vector2& z, const Matrix2& info) {
-    Text("EDGE_SE2_XY ");
-    Int(pose);
-    buffer_ += ' ';
-    Int(point);
+    Head("EDGE_SE2_XY", {pose, point});
     Num(z.x()), Num(z.y()), Num(info(0, 0)), Num(info(0, 1)), Num(info(1, 1));
     End();
   }
@@ -67,8 +57,14 @@ class G2oStream {
 
  private:
   static constexpr size_t kFlush = 1 << 20;
-  void Text(const char* s) { buffer_ += s; }
-  void Int(std::int64_t v) { buffer_ += std::to_string(v); }
+  // The tag and the record's ids, each after a space.
+  void Head(const char* tag, std::initializer_list<std::int64_t> ids) {
+    buffer_ += tag;
+    for (std::int64_t id : ids) {
+      buffer_ += ' ';
+      buffer_ += std::to_string(id);
+    }
+  }
   void Num(double v) {
     char b[32];
     const auto r = std::to_chars(b, b + sizeof(b), v);
@@ -88,13 +84,8 @@ class G2oStream {
 }  // namespace
 
 int RunGenerateMillion(const GenerateMillionCommandOptions& o) {
-  MillionOptions options;
-  options.seed = o.seed;
-  options.towers = o.towers;
-  options.stories = o.stories;
-  if (std::string why; !options.IsValid(&why)) throw UsageError(why);
-
-  MakeOutputDirectory(o.out);
+  const MillionOptions& options = o.world;
+  StartWorld(options, o.out);
   const std::filesystem::path dir(o.out);
   const auto started = std::chrono::steady_clock::now();
 
@@ -129,8 +120,7 @@ int RunGenerateMillion(const GenerateMillionCommandOptions& o) {
         }
         out.Observation(step.pose, id, obs.measurement, obs.information);
         truth.Observation(step.pose, id, obs.measurement, obs.information);
-        const Vector2 et =
-            ObservationError(step.true_pose, world.TrueLandmark(obs.point), obs.measurement);
+        const Vector2 et = ObservationError(step.true_pose, world.TrueLandmark(obs.point), obs.measurement);
         chi2_truth += et.dot(obs.information * et);
         const Vector2 ed = ObservationError(dead_reckoning, first_estimate[obs.point], obs.measurement);
         chi2_dead_reckoning += ed.dot(obs.information * ed);
@@ -162,21 +152,15 @@ int RunGenerateMillion(const GenerateMillionCommandOptions& o) {
   WriteText((dir / "plan.json").string(), plan.dump() + "\n");
 
   const MillionStats& stats = world.stats();
-  nlohmann::json info;
-  info["world"] = "million";
-  info["options"] = options.ToJson();
-  info["stats"] = stats.ToJson();
+  nlohmann::json info = WorldInfo("million", options, stats, FreseMillionReferenceStats());
   info["landmarks_per_story"] = world.landmarks_per_story();
-  info["reference"] = FreseMillionReferenceStats();
   info["chi2_dead_reckoning"] = chi2_dead_reckoning;
   info["chi2_ground_truth"] = chi2_truth;
   info["residuals"] = 3 * (static_cast<std::int64_t>(stats.poses) - 1) + 2 * stats.observations;
   info["generation_seconds"] = seconds;
   info["steps_per_second"] = stats.poses / seconds;
   info["files"] = {{"world", "world.g2o"}, {"truth", "truth.g2o"}, {"plan", "plan.json"}};
-  info["provenance"] = CollectProvenance({"", o.seed, o.command_line});
-  WriteText((dir / "world.json").string(), info.dump(2) + "\n");
-  Progress("loopbench generate million: wrote " + (dir / "world.g2o").string());
+  FinishWorld(info, o.out, options.seed, o.command_line);
   return 0;
 }
 

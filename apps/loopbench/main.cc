@@ -186,29 +186,29 @@ int main(int argc, char** argv) {
   small.command_line = command_line;
   CLI::App* small_cmd =
       generate_cmd->add_subcommand("small", "A small grid world with loop closures (and landmarks)");
-  small_cmd->add_option("--poses", small.poses, "Number of poses")
+  small_cmd->add_option("--poses", small.world.poses, "Number of poses")
       ->check(CLI::Range(2, 10000000))
       ->capture_default_str();
-  small_cmd->add_option("--landmarks", small.landmarks, "Number of point landmarks")
+  small_cmd->add_option("--landmarks", small.world.landmarks, "Number of point landmarks")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  small_cmd->add_option("--seed", small.seed, "Random seed")->capture_default_str();
+  small_cmd->add_option("--seed", small.world.seed, "Random seed")->capture_default_str();
   small_cmd->add_option("--out", small.out, "Output directory")->required();
 
   GenerateManhattanCommandOptions manhattan;
   manhattan.command_line = command_line;
   CLI::App* manhattan_cmd = generate_cmd->add_subcommand(
       "manhattan", "Olson's Manhattan world (M3500-like): world.g2o, truth.g2o, world.json");
-  manhattan_cmd->add_option("--poses", manhattan.poses, "Number of poses")
+  manhattan_cmd->add_option("--poses", manhattan.world.poses, "Number of poses")
       ->check(CLI::Range(2, 100000000))
       ->capture_default_str();
-  manhattan_cmd->add_option("--seed", manhattan.seed, "Random seed")->capture_default_str();
+  manhattan_cmd->add_option("--seed", manhattan.world.seed, "Random seed")->capture_default_str();
   manhattan_cmd
-      ->add_option("--extra-rotation-sigma", manhattan.extra_rotation_sigma,
+      ->add_option("--extra-rotation-sigma", manhattan.world.extra_rotation_sigma,
                    "Extra noise (rad) on every relative rotation (M3500a/b/c: 0.1/0.2/0.3)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  manhattan_cmd->add_flag("--newer-first", manhattan.newer_first,
+  manhattan_cmd->add_flag("--newer-first", manhattan.world.newer_first,
                           "Store closures newer -> older (M3500's files: older -> newer)");
   manhattan_cmd->add_option("--out", manhattan.out, "Output directory")->required();
 
@@ -216,8 +216,8 @@ int main(int argc, char** argv) {
   building.command_line = command_line;
   CLI::App* building_cmd = generate_cmd->add_subcommand(
       "building", "A DLR-like office building: world.g2o, truth.g2o, plan.json, world.json");
-  building_cmd->add_option("--seed", building.seed, "Random seed")->capture_default_str();
-  building_cmd->add_option("--laps", building.laps, "Times the tour is driven (1 to 20)")
+  building_cmd->add_option("--seed", building.world.seed, "Random seed")->capture_default_str();
+  building_cmd->add_option("--laps", building.world.laps, "Times the tour is driven (1 to 20)")
       ->capture_default_str();
   building_cmd->add_option("--out", building.out, "Output directory")->required();
 
@@ -225,9 +225,9 @@ int main(int argc, char** argv) {
   million.command_line = command_line;
   CLI::App* million_cmd = generate_cmd->add_subcommand(
       "million", "The million-landmark towers, streamed: world.g2o, truth.g2o, plan.json, world.json");
-  million_cmd->add_option("--seed", million.seed, "Random seed")->capture_default_str();
-  million_cmd->add_option("--towers", million.towers, "Towers side by side")->capture_default_str();
-  million_cmd->add_option("--stories", million.stories, "Stories per tower")->capture_default_str();
+  million_cmd->add_option("--seed", million.world.seed, "Random seed")->capture_default_str();
+  million_cmd->add_option("--towers", million.world.towers, "Towers side by side")->capture_default_str();
+  million_cmd->add_option("--stories", million.world.stories, "Stories per tower")->capture_default_str();
   million_cmd->add_option("--out", million.out, "Output directory")->required();
 
   RenderCommandOptions render;
