@@ -20,6 +20,8 @@ add_library(loopbench_core STATIC
   src/sgd/state_spaces.cc
   src/sgd/prefix_tree.cc
   src/sgd/lumped.cc
+  src/sgd/incremental.cc
+  src/sgd/incremental_solve.cc
   src/treemap/backend.cc
   src/treemap/backend_public.cc
   src/treemap/backend_solve.cc

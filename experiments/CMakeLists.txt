@@ -15,6 +15,7 @@ endfunction()
 
 add_subdirectory(common)
 add_subdirectory(olson2006)
+add_subdirectory(olson2007)
 add_subdirectory(figures)
 add_subdirectory(treemap_building)
 add_subdirectory(complexity)

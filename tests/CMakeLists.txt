@@ -122,6 +122,7 @@ add_dependencies(million_world_test loopbench)
 loopbench_test(gauss_seidel_test)
 loopbench_test(mlr_test)
 loopbench_test(sgd_test)
+loopbench_test(sgd_incremental_test)
 loopbench_test(sgd_state_test)  # the global and relative state spaces; --state
 target_compile_definitions(sgd_state_test PRIVATE LOOPBENCH_CLI="$<TARGET_FILE:loopbench>")
 add_dependencies(sgd_state_test loopbench)

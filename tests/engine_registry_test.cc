@@ -30,7 +30,7 @@ TEST(EngineRegistry, ListsEveryEngineOnceWithItsOptions) {
   std::vector<std::string> names;
   for (const EngineInfo& e : Engines()) names.push_back(e.name);
   EXPECT_EQ(names, (std::vector<std::string>{"ceres", "sgd", "gauss-seidel", "mlr", "treemap", "ekf", "cekf",
-                                             "gn", "auto"}));
+                                             "gn", "auto", "sgd-incremental"}));
   ASSERT_NE(FindEngine("treemap"), nullptr);
   const std::vector<std::string>& t = FindEngine("treemap")->options;
   EXPECT_NE(std::find(t.begin(), t.end(), "--window"), t.end());
@@ -39,7 +39,8 @@ TEST(EngineRegistry, ListsEveryEngineOnceWithItsOptions) {
 }
 
 // Every pose-graph engine, run long enough, ends at Ceres' optimum of the corrupted square (SGD, whose
-// learning rate decays, within a few per cent: it is followed by a polish for the exact optimum), and
+// learning rate decays, within a few per cent, online SGD within 10 %: both are followed by a polish for the
+// exact optimum), and
 // reports the chi2 of the estimate it left in the problem.
 TEST(EngineRegistry, EveryPoseGraphEngineReachesCeresOptimum) {
   const Problem2D input = testing::SquareLoop(Vector3(0.1, -0.05, 0.05), testing::Anisotropic());
@@ -49,13 +50,14 @@ TEST(EngineRegistry, EveryPoseGraphEngineReachesCeresOptimum) {
   stopping.max_iterations = 3000;
   options.SetStopping(stopping);
   options.treemap.final_relinearizations = 5;
+  options.sgd_incremental.final_passes = 20;
   for (const EngineInfo& e : Engines()) {
     if (!e.pose_graphs) continue;
     Problem2D p = input;
     const EngineSummary s = RunEngine(e.name, options, &p);
     EXPECT_EQ(s.engine, e.name);
     EXPECT_DOUBLE_EQ(s.final_chi2, Chi2(p)) << e.name;
-    const double tolerance = e.name == "sgd" ? 5e-2 : 1e-4;
+    const double tolerance = e.name == "sgd" ? 5e-2 : e.name == "sgd-incremental" ? 1e-1 : 1e-4;
     EXPECT_NEAR(s.final_chi2, chi2_star, tolerance * chi2_star) << e.name;
     EXPECT_GT(s.initial_chi2, s.final_chi2) << e.name;
     const nlohmann::json j = ToJson(s);

@@ -194,6 +194,13 @@ EngineSummary RunAuto(const AutoOptions& o, Problem2D* problem) {
   return out;
 }
 
+// Olson's online SGD over the problem's steps in pose order (sgd/incremental.h).
+EngineSummary RunSgdIncremental(const SgdIncrementalOptions& o, Problem2D* problem) {
+  const SgdIncrementalSummary s = SolveSgdIncremental(o, problem);
+  return Summary("sgd-incremental", s.steps, s.seconds, s.initial_chi2, s.final_chi2, false, ToJson(s),
+                 ToJson(o));
+}
+
 void CheckTakes(const EngineInfo& info, const Problem2D& problem) {
   const std::string where = "engine '" + info.name + "': " + problem.source;
   if (!info.landmarks && !problem.points.empty()) throw std::invalid_argument(where + " has landmarks");
@@ -235,6 +242,7 @@ EngineSummary Dispatch(const std::string& name, const EngineOptions& options, Pr
   if (name == "cekf") return RunCekf(options.cekf, problem);
   if (name == "gn") return RunGaussNewton(options.gn, problem);
   if (name == "auto") return RunAuto(options.auto_sgd_gn, problem);
+  if (name == "sgd-incremental") return RunSgdIncremental(options.sgd_incremental, problem);
   return RunIterative(name, options, problem);
 }
 
@@ -291,6 +299,14 @@ const std::vector<EngineInfo>& Engines() {
        "the optimum: SGD passes until one lowers chi2 by < 5 % (at least 20, at most 300), then gn",
        {"--init", "--max-iterations", "--function-tolerance", "--trace", "--sgd-iterations",
         "--sgd-min-iterations", "--sgd-decrease", "--order", "--seed"}},
+      {"sgd-incremental",
+       "Olson's online SGD (RSS 2007): poses fed in id order, per-pose information sizes each step, bounded "
+       "work per step",
+       {"--polish"},
+       true,
+       false,
+       true,
+       true},
   };
   return engines;
 }

@@ -16,6 +16,7 @@
 #include "loopbench/model/problem2d.h"
 #include "loopbench/relax/gauss_seidel.h"
 #include "loopbench/relax/mlr.h"
+#include "loopbench/sgd/incremental.h"
 #include "loopbench/sgd/olson.h"
 #include "loopbench/treemap/solve.h"
 
@@ -32,6 +33,7 @@ struct EngineOptions {
   CekfOptions cekf;
   GaussNewtonOptions gn;
   AutoOptions auto_sgd_gn;  // --engine auto (its SGD budget is its own, not SetStopping's)
+  SgdIncrementalOptions sgd_incremental;
 
   void SetStopping(const StoppingRule& rule);
 };
@@ -64,7 +66,8 @@ struct EngineInfo {
   bool incremental = false;        // fed the problem step by step in pose id order (model/step.h)
 };
 
-// Every engine, in a fixed order: ceres, sgd, gauss-seidel, mlr, treemap, ekf, cekf, gn, auto.
+// Every engine, in a fixed order: ceres, sgd, gauss-seidel, mlr, treemap, ekf, cekf, gn, auto,
+// sgd-incremental.
 const std::vector<EngineInfo>& Engines();
 // nullptr when no engine has this name.
 const EngineInfo* FindEngine(const std::string& name);
