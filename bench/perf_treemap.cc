@@ -12,6 +12,7 @@
 #include "loopbench/sim/random.h"
 #include "loopbench/treemap/backend.h"
 #include "perf_support.h"
+#include "treemap_counters.h"
 
 namespace loopbench::bench {
 namespace {
@@ -95,13 +96,19 @@ Treemap Build(const std::vector<TreemapLeaf>& leaves) {
   return tree;
 }
 
-void ReportTree(benchmark::State& state, const TreemapStats& s) {
-  state.counters["leaves"] = s.leaves;
-  state.counters["height"] = s.height;
-  state.counters["largest_node"] = s.largest_node;
-  state.counters["memory_bytes"] = static_cast<double>(s.memory_bytes);
-  state.counters["leaf_bytes"] = static_cast<double>(s.leaf_bytes);
-  state.counters["factor_bytes"] = static_cast<double>(s.conditional_bytes + s.marginal_bytes);
+// The counters of one untimed run of `work` on `tree`: the work it does and the tree after it
+// (ReportTreemap), and its allocations.
+template <class Work>
+void ReportCountedRun(benchmark::State& state, Treemap& tree, Work work) {
+  const TreemapStats before = tree.stats();
+  AllocationCounts allocations;
+  {
+    AllocationScope scope;
+    work();
+    allocations = scope.counts();
+  }
+  ReportTreemap(state, before, tree.stats());
+  ReportAllocations(state, allocations);
 }
 
 void BM_TreemapBuild(benchmark::State& state) {
@@ -110,19 +117,11 @@ void BM_TreemapBuild(benchmark::State& state) {
     Treemap tree = Build(leaves);
     benchmark::DoNotOptimize(tree.Estimate().data());
   }
-  AllocationCounts allocations;
-  Treemap tree(Pinned());
-  {
-    AllocationScope scope;
+  Treemap tree(Pinned());  // empty: its counters are zero
+  ReportCountedRun(state, tree, [&] {
     tree = Build(leaves);
     tree.Estimate();
-    allocations = scope.counts();
-  }
-  const TreemapStats s = tree.stats();
-  state.counters["qr_count"] = static_cast<double>(s.qr_count);
-  state.counters["back_substitutions"] = static_cast<double>(s.back_substitutions);
-  ReportTree(state, s);
-  ReportAllocations(state, allocations);
+  });
 }
 BENCHMARK(BM_TreemapBuild)->ArgName("variables")->Arg(1500)->Unit(benchmark::kMillisecond);
 
@@ -143,21 +142,11 @@ void BM_TreemapStep(benchmark::State& state) {
     benchmark::DoNotOptimize(tree.Estimate(leaf.variables));
   }
   tree = base;
-  const TreemapStats before = tree.stats();
-  AllocationCounts allocations;
-  {
-    AllocationScope scope;
+  ReportCountedRun(state, tree, [&] {
     tree.AddLeaf(leaf);
     tree.Update();
     tree.Estimate(leaf.variables);
-    allocations = scope.counts();
-  }
-  const TreemapStats after = tree.stats();
-  state.counters["qr_count"] = static_cast<double>(after.qr_count - before.qr_count);
-  state.counters["back_substitutions"] =
-      static_cast<double>(after.back_substitutions - before.back_substitutions);
-  ReportTree(state, after);
-  ReportAllocations(state, allocations);
+  });
 }
 BENCHMARK(BM_TreemapStep)->ArgName("variables")->Arg(1500)->Unit(benchmark::kMicrosecond);
 
@@ -165,19 +154,7 @@ void BM_TreemapFullEstimate(benchmark::State& state) {
   Treemap tree = Build(Leaves(static_cast<int>(state.range(0))));
   tree.Update();
   for (auto _ : state) benchmark::DoNotOptimize(tree.Estimate().data());
-  const TreemapStats before = tree.stats();
-  AllocationCounts allocations;
-  {
-    AllocationScope scope;
-    tree.Estimate();
-    allocations = scope.counts();
-  }
-  const TreemapStats after = tree.stats();
-  state.counters["qr_count"] = static_cast<double>(after.qr_count - before.qr_count);
-  state.counters["back_substitutions"] =
-      static_cast<double>(after.back_substitutions - before.back_substitutions);
-  ReportTree(state, after);
-  ReportAllocations(state, allocations);
+  ReportCountedRun(state, tree, [&] { tree.Estimate(); });
 }
 BENCHMARK(BM_TreemapFullEstimate)->ArgName("variables")->Arg(1500)->Unit(benchmark::kMicrosecond);
 

@@ -14,6 +14,7 @@
 #include "alloc_counter.h"
 #include "loopbench/sim/building.h"
 #include "loopbench/treemap/slam2d_driver.h"
+#include "treemap_counters.h"
 
 namespace loopbench {
 namespace {
@@ -38,18 +39,11 @@ std::unique_ptr<Slam2DDriver> Replay(int variant, size_t steps) {
   return driver;
 }
 
+// perf_suite's treemap counters, and the driver's list updates and the largest node passed up.
 void ReportDelta(benchmark::State& state, const TreemapStats& before, const TreemapStats& after) {
-  state.counters["qr_count"] = static_cast<double>(after.qr_count - before.qr_count);
+  bench::ReportTreemap(state, before, after);
   state.counters["list_updates"] = static_cast<double>(after.list_updates - before.list_updates);
-  state.counters["back_substitutions"] =
-      static_cast<double>(after.back_substitutions - before.back_substitutions);
-  state.counters["leaves"] = after.leaves;
-  state.counters["height"] = after.height;
-  state.counters["largest_node"] = after.largest_node;
   state.counters["largest_passed"] = after.largest_passed;
-  state.counters["memory_bytes"] = static_cast<double>(after.memory_bytes);
-  state.counters["leaf_bytes"] = static_cast<double>(after.leaf_bytes);
-  state.counters["factor_bytes"] = static_cast<double>(after.conditional_bytes + after.marginal_bytes);
 }
 
 void ReportAllocations(benchmark::State& state, const bench::AllocationCounts& counts) {
