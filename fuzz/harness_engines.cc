@@ -31,17 +31,6 @@ EngineOptions SmallRunOptions() {
   return options;
 }
 
-// Failures known and not yet fixed, tolerated so that fuzzing goes on past them (fuzz/README.md): an
-// internal error where information ratios beyond double precision should give a result or an InputError.
-// treemap linearises a landmark observation with information 1e200 on one axis away from the point that
-// satisfies it, and its rank test then finds the landmark rank-deficient (the coupling entry of 1e100 above
-// the diagonal dominates the column).
-bool KnownFailure(const EngineInfo& info, const std::runtime_error& e) {
-  const std::string what = e.what();
-  if (info.name == "treemap") return what.find("rank-deficient elimination") != std::string::npos;
-  return false;
-}
-
 void RunOne(const EngineInfo& info, const EngineOptions& options, Problem2D problem) {
   EngineSummary summary;
   try {
@@ -50,9 +39,6 @@ void RunOne(const EngineInfo& info, const EngineOptions& options, Problem2D prob
     return;
   } catch (const std::invalid_argument&) {
     return;
-  } catch (const std::runtime_error& e) {
-    if (KnownFailure(info, e)) return;
-    throw;
   }
   if (!std::isfinite(summary.final_chi2) || summary.final_chi2 != Chi2(problem)) {
     std::ostringstream what;

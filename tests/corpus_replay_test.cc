@@ -9,11 +9,15 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <sstream>
 #include <string>
 #include <typeinfo>
 #include <vector>
 
 #include "harness.h"
+#include "loopbench/engine/registry.h"
+#include "loopbench/io/g2o.h"
+#include "loopbench/model/input_error.h"
 
 namespace loopbench::fuzz {
 namespace {
@@ -57,6 +61,24 @@ TEST(CorpusReplay, EveryInputEndsInAResultOrAnInputError) {
         ADD_FAILURE() << typeid(e).name() << ": " << e.what();
       }
     }
+  }
+}
+
+// Observation information 1e200 on one axis beside 1 on the other, seen twice: treemap's absolute rows carry
+// rounding of 1e84 into the weak axis, which its rank test catches; an InputError at the strongest record
+// (line 2), not an internal error, nor a result.
+TEST(CorpusReplay, TreemapRejectsOneAxisInformationBeyondDoublePrecisionAtItsRecord) {
+  const fs::path file = fs::path(LOOPBENCH_CORPUS_DIR) / "engines/ekf_innovation_not_positive_definite";
+  std::istringstream in(Contents(file));
+  Problem2D problem = ReadG2o(in, file.string());
+  const EngineOptions options;
+  try {
+    RunEngine("treemap", options, &problem);
+    ADD_FAILURE() << "treemap returned a report";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), file.string());
+    EXPECT_EQ(e.line(), 2);
+    EXPECT_NE(e.reason().find("double precision"), std::string::npos) << e.what();
   }
 }
 

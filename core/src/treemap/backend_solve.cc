@@ -18,6 +18,11 @@ namespace {
 // original asserts a non-zero divisor, docs/treemap.md §4). Per column, not the whole stacked block's
 // norm: information 1e200 on one edge beside 1 on the next is a valid problem, and the weak variable's
 // column is then 1e-100 of the block. The column's norm is that of R's column (QR keeps column norms).
+// The test is also the precision guard: treemap's rows are absolute (b = U (J x0 - e), linearize.cc), so a
+// row of weight w carries rounding of eps * w * |x| into every column it couples, and where a column's
+// diagonal is below 1e-12 of its norm that rounding outweighs the column's own information (an observation
+// with information 1e24 on one axis beside 1 on the other, passed as full rank, ends at chi2 4e7 where the
+// optimum is 0). Such an elimination throws std::range_error, bad input for treemap (SolveTreemap names it).
 constexpr double kRankTolerance = 1e-12;
 // With float storage every stored entry carries a relative rounding error up to 2^-24 (6e-8), and the
 // stacked blocks above inherit it, so a diagonal below 1e-6 (about 17 roundings) of its column's norm may be
@@ -247,8 +252,8 @@ void Treemap::Impl::BackSubstitute(int node, Eigen::VectorXd* x, std::vector<dou
   const double* packed = c.Unpack(single(), widened);
   auto row = [&](int i) { return packed + c.Offset(i) - i; };  // c.Row(i) in either storage
   if (!n.full_rank) {
-    throw std::runtime_error("treemap: rank-deficient elimination at node " + std::to_string(node) +
-                             " (variable " + std::to_string(n.eliminated.front()) + "...)");
+    throw std::range_error("treemap: rank-deficient elimination at node " + std::to_string(node) +
+                           " (variable " + std::to_string(n.eliminated.front()) + "...)");
   }
   // rhs holds x_e, and behind it R_ee unpacked when ne > 8.
   const size_t need = static_cast<size_t>(ne) * (ne > 8 ? ne + 1 : 1);

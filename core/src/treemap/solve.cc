@@ -1,13 +1,16 @@
 #include "loopbench/treemap/solve.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
+#include <string>
 
 #include "loopbench/geometry/angles.h"
 #include "loopbench/model/chi2.h"
+#include "loopbench/model/input_error.h"
 
 namespace loopbench {
 namespace {
@@ -32,6 +35,39 @@ void WriteBack(const Slam2DDriver& driver, int gauge, const SE2& gauge_input, Pr
       problem->points[j].estimate = TransformPoint(move, driver.LandmarkEstimate(static_cast<int>(j)));
     }
   }
+}
+
+// The record whose information has the largest eigenvalue (edges, then observations; the first of equals):
+// its line, that eigenvalue and its ratio to the record's smallest.
+struct StrongestRecord {
+  int line = 0;
+  double strongest = 0.0, ratio = 0.0;
+};
+
+StrongestRecord FindStrongestRecord(const Problem2D& problem) {
+  StrongestRecord r;
+  auto consider = [&r](const auto& information, int line) {
+    const auto eigenvalues = information.template selfadjointView<Eigen::Upper>().eigenvalues();
+    if (eigenvalues.maxCoeff() > r.strongest)
+      r = {line, eigenvalues.maxCoeff(), eigenvalues.maxCoeff() / eigenvalues.minCoeff()};
+  };
+  for (const PoseEdge& e : problem.edges) consider(e.information, e.line);
+  for (const Observation& o : problem.observations) consider(o.information, o.line);
+  return r;
+}
+
+// A rank-deficient elimination (Treemap::Estimate throws std::range_error): the readers admit only positive
+// definite information, so rounding of information ratios beyond double precision caused it.
+[[noreturn]] void RejectRankDeficient(const Problem2D& problem, const std::range_error& e) {
+  const StrongestRecord r = FindStrongestRecord(problem);
+  char numbers[96];
+  std::snprintf(numbers, sizeof(numbers), " (information %.3g, %.3g times its weakest axis)", r.strongest,
+                r.ratio);
+  throw InputError(problem.source, r.line,
+                   std::string(e.what()) +
+                       ": information ratios beyond what treemap resolves in double precision; the "
+                       "strongest is this record's" +
+                       numbers);
 }
 
 }  // namespace
@@ -94,13 +130,21 @@ TreemapSummary SolveTreemap(const TreemapSolveOptions& options, Problem2D* probl
   const SE2 gauge_input = problem->poses[static_cast<size_t>(gauges.front())].estimate;
 
   Slam2DDriver driver(driver_options);
-  for (Step step; steps.Next(&step);) {
-    const Slam2DStepRecord& record = driver.Step(step);
-    if (options.step_observer) options.step_observer(driver, record);
+  try {
+    for (Step step; steps.Next(&step);) {
+      const Slam2DStepRecord& record = driver.Step(step);
+      if (options.step_observer) options.step_observer(driver, record);
+    }
+  } catch (const std::range_error& e) {
+    RejectRankDeficient(*problem, e);
   }
   summary.steps = steps.size();
   const Clock::time_point t0 = Clock::now();
-  driver.EstimateAll();
+  try {
+    driver.EstimateAll();
+  } catch (const std::range_error& e) {
+    RejectRankDeficient(*problem, e);
+  }
   summary.final_estimate_seconds = Seconds(t0, Clock::now());
   WriteBack(driver, gauge, gauge_input, problem);
   summary.incremental_chi2 = Chi2(*problem);
@@ -109,8 +153,12 @@ TreemapSummary SolveTreemap(const TreemapSolveOptions& options, Problem2D* probl
   double previous = summary.incremental_chi2;
   for (int pass = 0; pass < options.final_relinearizations; ++pass) {
     const Clock::time_point t1 = Clock::now();
-    driver.RelinearizeAll();
-    driver.EstimateAll();
+    try {
+      driver.RelinearizeAll();
+      driver.EstimateAll();
+    } catch (const std::range_error& e) {
+      RejectRankDeficient(*problem, e);
+    }
     summary.relinearization_seconds += Seconds(t1, Clock::now());
     WriteBack(driver, gauge, gauge_input, problem);
     summary.final_chi2 = Chi2(*problem);

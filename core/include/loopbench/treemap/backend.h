@@ -156,8 +156,8 @@ class Treemap {
   // The lazy upward pass: QRs every dirty node, children first.
   void Update();
   // Least-squares estimate of every variable, indexed by id (size = largest id ever used + 1; ids no leaf
-  // uses are NaN). Runs Update() first. Throws std::runtime_error if an eliminated block is rank deficient
-  // (some variable is not determined, §4).
+  // uses are NaN). Runs Update() first. Throws std::range_error if an eliminated block is rank deficient
+  // (some variable is not determined, or not in double precision, §4).
   Eigen::VectorXd Estimate();
   // Only the given variables (values in the same order), back-substituting only the nodes on their
   // elimination nodes' root paths. Throws std::out_of_range for a variable no leaf uses.

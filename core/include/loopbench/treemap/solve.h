@@ -68,8 +68,10 @@ struct TreemapSummary {
 };
 
 // Throws InputError (file, the pose's line) when some pose after the first has no edge to an earlier pose in
-// id order, std::invalid_argument when options are invalid, the problem has no poses, or its gauge is not a
-// single pose (fixed points or several fixed poses). A single fixed pose other than the first is honoured by
+// id order; InputError (file, the line of the record with the strongest information) when an elimination
+// is rank deficient in double precision (information ratios beyond what treemap resolves);
+// std::invalid_argument when options are invalid, the problem has no poses, or its gauge is not a single
+// pose (fixed points or several fixed poses). A single fixed pose other than the first is honoured by
 // moving the final map rigidly so that it keeps its estimate (chi2 does not change).
 TreemapSummary SolveTreemap(const TreemapSolveOptions& options, Problem2D* problem);
 
