@@ -12,6 +12,7 @@
 
 #include "loopbench/engine/registry.h"
 #include "loopbench/geometry/se2.h"
+#include "loopbench/gn/gauss_newton.h"
 #include "loopbench/io/g2o.h"
 #include "loopbench/io/isam.h"
 #include "loopbench/io/toro.h"
@@ -149,8 +150,7 @@ TEST(ExtremeValues, NonFiniteResultIsAnErrorNotAReport) {
 }
 
 // The same files as the readers reject, given to every engine that takes them as a problem built in
-// memory (no reader to stop them): each ends with an InputError naming the file (or refuses the problem as
-// not finite), never a report.
+// memory (no reader to stop them): each ends with an InputError naming the file, never a report.
 TEST(ExtremeValues, EveryEngineRejectsAProblemWhoseChi2IsNotFinite) {
   int rejected = 0;
   for (const EngineInfo& info : Engines()) {
@@ -167,14 +167,27 @@ TEST(ExtremeValues, EveryEngineRejectsAProblemWhoseChi2IsNotFinite) {
       } catch (const InputError& e) {
         EXPECT_EQ(e.file(), "x.g2o");
         ++rejected;
-      } catch (const std::invalid_argument& e) {
-        // gn checks its start before the registry does (a refusal, as RunEngine documents).
-        EXPECT_NE(std::string(e.what()).find("not finite"), std::string::npos) << e.what();
-        ++rejected;
       }
     }
   }
   EXPECT_GE(rejected, 14);
+}
+
+// gn checks its start itself, before the registry does: a non-finite chi2 there is bad input at the record
+// that makes it so (file:line, as the readers say it), not a refused argument.
+TEST(ExtremeValues, GaussNewtonRejectsANonFiniteStartAtItsRecord) {
+  std::istringstream in(
+      "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\nVERTEX_SE2 2 2 0 0\nEDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\n"
+      "EDGE_SE2 1 2 1 0 0 1 0 0 1 0 1\n");
+  Problem2D p = ReadG2o(in, "s.g2o");
+  p.edges[1].measurement = SE2(1e300, 0, 0);
+  try {
+    SolveGaussNewton(GaussNewtonOptions{}, &p);
+    ADD_FAILURE() << "gn returned a summary";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), "s.g2o");
+    EXPECT_EQ(e.line(), 5) << e.what();
+  }
 }
 
 // Observation information 1e200 on one axis, seen twice (tests/corpus/engines): the EKF solves it.

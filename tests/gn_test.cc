@@ -16,6 +16,7 @@
 #include "loopbench/gn/jacobians.h"
 #include "loopbench/io/g2o.h"
 #include "loopbench/model/chi2.h"
+#include "loopbench/model/input_error.h"
 #include "loopbench/model/residuals.h"
 #include "loopbench/sim/manhattan.h"
 #include "loopbench/sim/small_world.h"
@@ -157,7 +158,7 @@ TEST(GaussNewton, RejectsBadOptionsAndMalformedProblems) {
   EXPECT_THROW(SolveGaussNewton(GaussNewtonOptions{}, &broken), std::invalid_argument);
   Problem2D nan = problem;
   nan.poses[2].estimate = SE2(std::nan(""), 0, 0);
-  EXPECT_THROW(SolveGaussNewton(GaussNewtonOptions{}, &nan), std::invalid_argument);
+  EXPECT_THROW(SolveGaussNewton(GaussNewtonOptions{}, &nan), InputError);  // bad input, not a refusal
   // Through the registry, the same checks.
   EngineOptions engine;
   engine.gn.step_tolerance = -2;

@@ -11,6 +11,8 @@
 #include "gn/cholmod_factor.h"
 #include "gn/normal_equations.h"
 #include "loopbench/model/chi2.h"
+#include "loopbench/model/input_error.h"
+#include "loopbench/model/validate.h"
 
 namespace loopbench {
 namespace {
@@ -226,8 +228,9 @@ GaussNewtonSummary SolveGaussNewton(const GaussNewtonOptions& options, Problem2D
   GaussNewtonSummary s;
   s.initial_chi2 = Chi2(*problem);
   if (!std::isfinite(s.initial_chi2)) {
-    throw std::invalid_argument("SolveGaussNewton: chi2 at the start of " + problem->source +
-                                " is not finite");
+    // Bad input, as the readers would have said: at the first record whose term is not finite.
+    ValidateChi2(*problem);
+    throw InputError(problem->source, 0, "gn: chi2 at the start is not finite");
   }
   const size_t fixed = problem->GaugePoses().size() + problem->fixed_points.size();
   if (fixed >= problem->poses.size() + problem->points.size()) {

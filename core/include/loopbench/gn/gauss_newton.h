@@ -67,7 +67,8 @@ struct GaussNewtonSummary {
 };
 
 // Leaves the result in *problem. Throws std::invalid_argument for invalid options or a malformed problem
-// (vertex indices out of range); the problem should be valid (model/validate.h).
+// (vertex indices out of range), InputError (file, line: model/validate.h's ValidateChi2) when chi2 at the
+// start is not finite; the problem should be valid (model/validate.h).
 GaussNewtonSummary SolveGaussNewton(const GaussNewtonOptions& options, Problem2D* problem);
 
 nlohmann::json ToJson(const GaussNewtonOptions& options);
