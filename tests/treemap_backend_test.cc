@@ -147,6 +147,42 @@ TEST(TreemapBackend, AveragesTwoScalarMeasurements) {
   EXPECT_TRUE(std::isnan(t.Estimate()[0]));
 }
 
+// A chain p - q over scalar variables: a prior on p and a relative measurement q - p. Splitting p would
+// leave q undetermined (the relative leaf's copy of p is free), so SparsifyOut refuses and changes
+// nothing. The test is local to the leaves using p: a prior on q in another leaf does not change it. Once
+// the relative leaf holds a row on q of its own, splitting p loses no rank there and goes ahead; q is then
+// set by its two priors alone.
+TEST(TreemapBackend, SparsifyOutRefusesASplitThatLeavesAVariableUndetermined) {
+  Treemap t;
+  t.AddLeaf(Scalar(0, 2.0, 1.0));  // p = 1
+  TreemapLeaf relative;
+  relative.variables = {0, 1};
+  relative.a = (Eigen::MatrixXd(1, 2) << -1.0, 1.0).finished();
+  relative.b = Eigen::VectorXd::Constant(1, 3.0);  // q - p = 3
+  const int relative_id = t.AddLeaf(relative);
+  EXPECT_FALSE(t.SparsifyOut({0}));
+  EXPECT_EQ(t.stats().splits_refused, 1);
+  EXPECT_EQ(t.UseCount(0), 2);
+  Eigen::VectorXd x = t.Estimate();
+  EXPECT_NEAR(x[0], 1.0, 1e-12);
+  EXPECT_NEAR(x[1], 4.0, 1e-12);
+
+  t.AddLeaf(Scalar(1, 1.0, 10.0));  // q = 10 in a leaf without p
+  EXPECT_FALSE(t.SparsifyOut({0}));
+  EXPECT_EQ(t.stats().splits_refused, 2);
+  EXPECT_NEAR(t.Estimate()[1], 22.0 / 3.0, 1e-12);  // 4 (p - 1)^2 + (q - p - 3)^2 + (q - 10)^2
+
+  relative.a = (Eigen::MatrixXd(2, 2) << -1.0, 1.0, 0.0, 1.0).finished();
+  relative.b = (Eigen::VectorXd(2) << 3.0, 10.0).finished();  // and q = 10 beside it
+  t.UpdateLeaf(relative_id, relative);
+  EXPECT_TRUE(t.SparsifyOut({0}));
+  EXPECT_EQ(t.stats().sparsified, 1);
+  EXPECT_EQ(t.stats().splits_refused, 2);
+  x = t.Estimate();
+  EXPECT_TRUE(std::isnan(x[0]));
+  EXPECT_NEAR(x[1], 10.0, 1e-12);
+}
+
 TEST(TreemapBackend, RejectsBadInput) {
   Treemap t;
   TreemapLeaf bad = Scalar(0, 1.0, 1.0);

@@ -205,12 +205,14 @@ TEST_P(TreemapStructure, MatchesTheEquivalentDenseProblemAfterMovesJoinsAndSpars
       if (candidates.empty()) continue;
       const int v = candidates[rng() % candidates.size()];
       const std::vector<int> users = t.LeavesUsing(v);
-      t.SparsifyOut({v});
-      for (int id : users) {
-        TreemapLeaf copy = reference[id];
-        std::replace(copy.variables.begin(), copy.variables.end(), v, next_copy++);
-        frozen.push_back(copy);
-        reference.erase(id);
+      // A refused split changes nothing, which the check below sees against the unchanged reference.
+      if (t.SparsifyOut({v})) {
+        for (int id : users) {
+          TreemapLeaf copy = reference[id];
+          std::replace(copy.variables.begin(), copy.variables.end(), v, next_copy++);
+          frozen.push_back(copy);
+          reference.erase(id);
+        }
       }
     }
     check(op);

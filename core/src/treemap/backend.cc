@@ -352,6 +352,7 @@ TreemapStats Treemap::Impl::stats() const {
   s.joins = joins_;
   s.marginalized = marginalized_;
   s.sparsified = sparsified_;
+  s.splits_refused = splits_refused_;
   CountMemory(&s);
   std::vector<std::pair<int, int>> stack;
   if (root_ >= 0) stack.emplace_back(root_, 0);

@@ -47,7 +47,7 @@ class Treemap::Impl {
   void SetMarginalizable(int variable);
   void SetIntegrable(int leaf_id, bool integrable);
   int JoinSubtree(int node);
-  void SparsifyOut(const std::vector<int>& variables);
+  bool SparsifyOut(const std::vector<int>& variables);
   void Optimize();
   void Update();
   Eigen::VectorXd Estimate();
@@ -212,7 +212,8 @@ class Treemap::Impl {
   int scope_ = -1;           // during a KL run: its lca, above which bookkeeping is left alone
   std::int64_t list_updates_ = 0;
   double bookkeeping_spent_ = 0.0;  // modelled seconds of list recomputation since construction
-  std::int64_t kl_runs_ = 0, moves_ = 0, joins_ = 0, marginalized_ = 0, sparsified_ = 0;
+  std::int64_t kl_runs_ = 0, moves_ = 0, joins_ = 0, marginalized_ = 0, sparsified_ = 0,
+               splits_refused_ = 0;
   std::int64_t qr_count_ = 0;
   std::int64_t back_substitutions_ = 0;
   TreemapWork work_;  // the clocked parts and the budgets; work() adds the counters

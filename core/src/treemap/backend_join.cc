@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <stdexcept>
 #include <string>
+#include <unordered_map>
 
 #include "treemap/backend_internal.h"
 
@@ -35,6 +36,57 @@ TreemapLeaf Marginalize(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, cons
   leaf.a = r.leftCols(keep_cols);
   leaf.b = r.col(keep_cols);
   return leaf;
+}
+
+// Rank of `a` with every column scaled to unit length, so that a variable's units do not decide its rank;
+// stricter than the factorisation's rank test (§4), so that a split it accepts is not refused there.
+Eigen::Index ScaledRank(Eigen::MatrixXd a) {
+  if (a.rows() == 0 || a.cols() == 0) return 0;  // Eigen's QR does not take empty matrices
+  for (Eigen::Index j = 0; j < a.cols(); ++j) {
+    const double norm = a.col(j).stableNorm();
+    if (norm > 0.0) a.col(j) /= norm;
+  }
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a);
+  qr.setThreshold(1e-9);
+  return qr.rank();
+}
+
+// Whether splitting `split` into one copy per leaf and marginalising the copies (`before` -> `after`)
+// keeps the rank of what the leaves say about their other variables (§1.10). Shared, those variables'
+// information has rank r(A) - r(A_split) over the stacked rows A; split, r of the stacked marginals. The
+// split information is never more (a PSD bound), so equal ranks mean equal null spaces, and the rest of
+// the tree adds the same rows to both: the whole system stays as determined as it was.
+bool SplitKeepsRank(const std::vector<const TreemapLeaf*>& before, const std::vector<TreemapLeaf>& after,
+                    const std::vector<int>& split) {
+  std::unordered_map<int, Eigen::Index> column;
+  for (int v : split) column.emplace(v, static_cast<Eigen::Index>(column.size()));
+  const Eigen::Index split_cols = static_cast<Eigen::Index>(column.size());
+  Eigen::Index rows = 0, after_rows = 0;
+  for (const TreemapLeaf* leaf : before) {
+    rows += leaf->a.rows();
+    for (int v : leaf->variables) column.emplace(v, static_cast<Eigen::Index>(column.size()));
+  }
+  for (const TreemapLeaf& leaf : after) after_rows += leaf.a.rows();
+  const Eigen::Index cols = static_cast<Eigen::Index>(column.size());
+  Eigen::MatrixXd shared = Eigen::MatrixXd::Zero(rows, cols);
+  Eigen::MatrixXd apart = Eigen::MatrixXd::Zero(after_rows, cols - split_cols);
+  Eigen::Index row = 0;
+  for (const TreemapLeaf* leaf : before) {
+    for (size_t j = 0; j < leaf->variables.size(); ++j) {
+      shared.block(row, column.at(leaf->variables[j]), leaf->a.rows(), 1) =
+          leaf->a.col(static_cast<Eigen::Index>(j));
+    }
+    row += leaf->a.rows();
+  }
+  row = 0;
+  for (const TreemapLeaf& leaf : after) {
+    for (size_t j = 0; j < leaf.variables.size(); ++j) {
+      apart.block(row, column.at(leaf.variables[j]) - split_cols, leaf.a.rows(), 1) =
+          leaf.a.col(static_cast<Eigen::Index>(j));
+    }
+    row += leaf.a.rows();
+  }
+  return ScaledRank(apart) == ScaledRank(shared) - ScaledRank(shared.leftCols(split_cols));
 }
 
 }  // namespace
@@ -142,7 +194,7 @@ int Treemap::Impl::JoinSubtree(int node) {
   return ReplaceByLeaf(node, std::move(joined));
 }
 
-void Treemap::Impl::SparsifyOut(const std::vector<int>& variables) {
+bool Treemap::Impl::SparsifyOut(const std::vector<int>& variables) {
   std::vector<int> split = variables;
   std::sort(split.begin(), split.end());
   split.erase(std::unique(split.begin(), split.end()), split.end());
@@ -160,9 +212,10 @@ void Treemap::Impl::SparsifyOut(const std::vector<int>& variables) {
     }
   }
   auto is_split = [&](int v) { return std::binary_search(split.begin(), split.end(), v); };
+  std::vector<const TreemapLeaf*> before;
+  std::vector<TreemapLeaf> after;
   for (int id : leaf_ids) {
-    const int node = leaf_node_[id];
-    const TreemapLeaf& leaf = LeafRows(node);
+    const TreemapLeaf& leaf = LeafRows(leaf_node_[id]);
     std::vector<Eigen::Index> perm(leaf.variables.size());
     for (size_t j = 0; j < perm.size(); ++j) perm[j] = static_cast<Eigen::Index>(j);
     std::stable_partition(perm.begin(), perm.end(),
@@ -174,7 +227,16 @@ void Treemap::Impl::SparsifyOut(const std::vector<int>& variables) {
       a.col(static_cast<Eigen::Index>(j)) = leaf.a.col(perm[j]);
     }
     const int drop = static_cast<int>(std::count_if(columns.begin(), columns.end(), is_split));
-    nodes_[node].leaf = Marginalize(a, leaf.b, columns, drop);
+    before.push_back(&leaf);
+    after.push_back(Marginalize(a, leaf.b, columns, drop));
+  }
+  if (!SplitKeepsRank(before, after, split)) {
+    ++splits_refused_;
+    return false;
+  }
+  for (size_t i = 0; i < leaf_ids.size(); ++i) {
+    const int node = leaf_node_[leaf_ids[i]];
+    nodes_[node].leaf = std::move(after[i]);
     nodes_[node].compact = true;
     nodes_[node].rebuilt = false;
     Invalidate(node);
@@ -185,6 +247,7 @@ void Treemap::Impl::SparsifyOut(const std::vector<int>& variables) {
   }
   sparsified_ += static_cast<std::int64_t>(split.size());
   RefreshLists();
+  return true;
 }
 
 }  // namespace loopbench

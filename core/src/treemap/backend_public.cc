@@ -39,7 +39,7 @@ void Treemap::Reserve(int variables, int leaves) { impl_->Reserve(variables, lea
 void Treemap::SetMarginalizable(int variable) { impl_->SetMarginalizable(variable); }
 void Treemap::SetIntegrable(int leaf_id, bool integrable) { impl_->SetIntegrable(leaf_id, integrable); }
 int Treemap::JoinSubtree(int node) { return impl_->JoinSubtree(node); }
-void Treemap::SparsifyOut(const std::vector<int>& variables) { impl_->SparsifyOut(variables); }
+bool Treemap::SparsifyOut(const std::vector<int>& variables) { return impl_->SparsifyOut(variables); }
 void Treemap::Optimize() { impl_->Optimize(); }
 void Treemap::Update() { impl_->Update(); }
 Eigen::VectorXd Treemap::Estimate() { return impl_->Estimate(); }

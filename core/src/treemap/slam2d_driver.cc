@@ -276,7 +276,8 @@ int Slam2DDriver::StepEstimate(int level) {
     const std::vector<int>& level_vars = LiveLevelVariables(level);
     std::vector<int> merged;
     merged.reserve(level_vars.size() + vars.size());
-    std::set_union(level_vars.begin(), level_vars.end(), vars.begin(), vars.end(), std::back_inserter(merged));
+    std::set_union(level_vars.begin(), level_vars.end(), vars.begin(), vars.end(),
+                   std::back_inserter(merged));
     const std::vector<double> values = treemap_.Estimate(merged);
     for (size_t i = 0; i < merged.size(); ++i) estimate_[static_cast<size_t>(merged[i])] = values[i];
     return static_cast<int>(merged.size());
@@ -354,8 +355,9 @@ void Slam2DDriver::OnSparsificationCandidates(const std::vector<int>& candidates
   for (int pose : poses) {
     if (!CanSparsify(pose)) continue;
     const int v = pose_var_[pose];
-    for (int id : treemap_.LeavesUsing(v)) raw_.erase(id);
-    treemap_.SparsifyOut({v, v + 1, v + 2});
+    const std::vector<int> leaves = treemap_.LeavesUsing(v);
+    if (!treemap_.SparsifyOut({v, v + 1, v + 2})) continue;
+    for (int id : leaves) raw_.erase(id);
     ++counts_.sparsified_poses;
   }
 }

@@ -36,6 +36,7 @@ nlohmann::json ToJson(const TreemapStats& s) {
           {"joins", s.joins},
           {"marginalized", s.marginalized},
           {"sparsified", s.sparsified},
+          {"splits_refused", s.splits_refused},
           {"memory_bytes", s.memory_bytes},
           {"leaf_bytes", s.leaf_bytes},
           {"conditional_bytes", s.conditional_bytes},

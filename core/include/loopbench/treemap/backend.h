@@ -84,6 +84,7 @@ struct TreemapStats {
   std::int64_t joins = 0;               // JoinSubtree() calls (including the optimiser's)
   std::int64_t marginalized = 0;        // variables dropped for good by joins
   std::int64_t sparsified = 0;          // variables split and dropped by SparsifyOut()
+  std::int64_t splits_refused = 0;      // SparsifyOut() calls refused: the split would have lost rank
   // Bytes held by the tree, by part (docs/treemap.md §1.13); memory_bytes is the sum of the four.
   std::size_t memory_bytes = 0;
   std::size_t leaf_bytes = 0;         // the leaves' [A | b] and variable lists
@@ -148,8 +149,11 @@ class Treemap {
   int JoinSubtree(int node);
   // Splits each variable into one private copy per leaf using it and marginalises every copy inside its
   // leaf (information between the leaves through that variable is lost, §1.10). All those leaves must be
-  // integrable (throws std::invalid_argument otherwise). The variables' estimates become NaN.
-  void SparsifyOut(const std::vector<int>& variables);
+  // integrable (throws std::invalid_argument otherwise). The variables' estimates become NaN. Returns
+  // false, changing nothing, where what those leaves say about their other variables would lose rank (a
+  // local test: what the rest of the tree says about them is not counted), so a split never leaves a
+  // variable undetermined.
+  bool SparsifyOut(const std::vector<int>& variables);
   // Kernighan-Lin runs within the budget (§1.8). Never raises the root's worst-case cost.
   void Optimize();
 
