@@ -19,14 +19,15 @@ namespace {
 // The stiff square (test_problems.h) is linear in the positions: the closure's step sized by the loop's
 // information (3 sides of information w against a closure of w) moves the last pose 3/4 of delta, a quarter
 // per side, which is the optimum chi2* = w |delta|^2 / 4. The refresh updates do not keep it exactly there
-// (their fixed point is near the optimum, not at it, docs/sgd.md §5.5): with them, 5 passes at the end bring
-// chi2 within 2 % of chi2*.
+// (their fixed point is near the optimum, not at it, docs/sgd.md §5.4); the default single-pose relaxations
+// and 5 passes at the end keep chi2 within 2 % of chi2*.
 TEST(SgdIncremental, ReachesTheOptimumOfAHandSolvableLoop) {
   const testing::StiffSquareLoop loop;
   const double chi2_star = loop.w * loop.delta.squaredNorm() / 4;
   Problem2D p = loop.Make();
   SgdIncrementalOptions o;
   o.updates_per_step = 0;
+  o.relaxations_per_step = 0;
   const SgdIncrementalSummary exact = SolveSgdIncremental(o, &p);
   EXPECT_NEAR(exact.incremental_chi2, chi2_star, 1e-9 * chi2_star);
   EXPECT_GT(exact.initial_chi2, 3 * chi2_star);
@@ -52,13 +53,37 @@ TEST(SgdIncremental, EndsNearCeresOptimumOfACorruptedSquare) {
   EXPECT_LT(s.final_chi2, s.initial_chi2);
 }
 
-// Every step does its own links plus at most updates_per_step refresh updates, whatever the graph.
+// On a generated 600-pose Manhattan world fed in pose order, the single-pose relaxations (docs/sgd.md §5.3)
+// keep chi2 within 1.1x of the optimum of the whole graph at the last step; the refresh updates alone (20 a
+// step, the former default) end far above it.
+TEST(SgdIncremental, RelaxationsTrackTheOptimumOfTheDataSoFar) {
+  ManhattanOptions mo;
+  mo.poses = 600;
+  const Problem2D problem = GenerateManhattan(mo).problem;
+  Problem2D optimum = problem;
+  const double chi2_star = RunEngine("gn", EngineOptions{}, &optimum).final_chi2;
+  Problem2D relaxed = problem;
+  const SgdIncrementalSummary s = SolveSgdIncremental({}, &relaxed);
+  EXPECT_LT(s.incremental_chi2, 1.1 * chi2_star);
+  EXPECT_GE(s.incremental_chi2, chi2_star * (1 - 1e-9));
+  EXPECT_EQ(s.relaxations, 599LL * SgdIncrementalOptions{}.relaxations_per_step);
+  SgdIncrementalOptions refresh_only;
+  refresh_only.relaxations_per_step = 0;
+  refresh_only.updates_per_step = 20;
+  Problem2D refreshed = problem;
+  const double refreshed_chi2 = SolveSgdIncremental(refresh_only, &refreshed).incremental_chi2;
+  EXPECT_GT(refreshed_chi2, 2 * chi2_star);
+}
+
+// Every step does its own links plus at most updates_per_step refresh updates and relaxations_per_step
+// single-pose relaxations, whatever the graph.
 TEST(SgdIncremental, BoundsTheUpdatesOfEveryStep) {
   ManhattanOptions mo;
   mo.poses = 600;
   const Problem2D problem = GenerateManhattan(mo).problem;
   SgdIncrementalOptions o;
   o.updates_per_step = 7;
+  o.relaxations_per_step = 11;
   SgdIncremental sgd(o);
   ProblemStepSource steps(problem);
   long long updates = 0;
@@ -69,6 +94,8 @@ TEST(SgdIncremental, BoundsTheUpdatesOfEveryStep) {
     ASSERT_LE(sgd.last_step_updates(), loops + o.updates_per_step) << "pose " << step.pose;
     ASSERT_LE(sgd.last_step_increments(),
               (loops + o.updates_per_step + 1) * static_cast<long long>(sgd.size()));
+    ASSERT_EQ(sgd.last_step_relaxations(), sgd.size() > 1 ? o.relaxations_per_step : 0)
+        << "pose " << step.pose;
     busy_steps += sgd.last_step_updates() == loops + o.updates_per_step;
     updates += sgd.last_step_updates();
   }
@@ -101,6 +128,9 @@ TEST(SgdIncremental, RejectsBadInputAsTheOtherEnginesDo) {
   }
   SgdIncrementalOptions bad;
   bad.updates_per_step = -1;
+  EXPECT_THROW(SgdIncremental{bad}, std::invalid_argument);
+  bad = {};
+  bad.relaxations_per_step = -1;
   EXPECT_THROW(SgdIncremental{bad}, std::invalid_argument);
   EngineOptions options;
   options.sgd_incremental.relaxation = std::nan("");

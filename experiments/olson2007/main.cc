@@ -19,6 +19,8 @@ int main(int argc, char** argv) {
   app.add_option("--updates-per-step", o.sgd.updates_per_step, "Refresh updates per step")
       ->capture_default_str();
   app.add_option("--relaxation", o.sgd.relaxation, "Refresh step fraction")->capture_default_str();
+  app.add_option("--relaxations-per-step", o.sgd.relaxations_per_step, "Single-pose relaxations per step")
+      ->capture_default_str();
   app.add_option("--decay", o.sgd.decay, "Per-constraint decay of the refresh step")->capture_default_str();
   app.add_option("--volatile-sigmas", o.sgd.volatile_sigmas, "Volatility threshold (sigmas)")
       ->capture_default_str();

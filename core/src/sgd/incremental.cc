@@ -1,5 +1,6 @@
 #include "loopbench/sgd/incremental.h"
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -47,6 +48,7 @@ class SgdIncremental::Impl {
     }
     last_updates_ = 0;
     last_increments_ = 0;
+    last_relaxations_ = 0;
     const int n = size();
     if (n == 0) {
       if (!step.links.empty()) throw std::invalid_argument("sgd-incremental: the first step has links");
@@ -72,11 +74,17 @@ class SgdIncremental::Impl {
       next_from_ = std::min(next_from_, links[i].a);
     }
     Refresh(options_.updates_per_step);
+    RelaxPoses(options_.relaxations_per_step);
   }
 
+  // Each pass: every constraint once (unless updates_per_step is 0), then every pose relaxed once (unless
+  // relaxations_per_step is 0).
   void Refine(int passes) {
-    for (int p = 0; p < passes; ++p)
-      for (Link& l : links_) Update(l.c, /*with_own=*/true, options_.relaxation, &l.w, l.refreshed++);
+    for (int p = 0; p < passes; ++p) {
+      if (options_.updates_per_step > 0)
+        for (Link& l : links_) Update(l.c, /*with_own=*/true, options_.relaxation, &l.w, l.refreshed++);
+      if (options_.relaxations_per_step > 0) RelaxPoses(size() - 1);
+    }
   }
 
   std::vector<SE2> Poses() const {
@@ -92,14 +100,15 @@ class SgdIncremental::Impl {
   }
 
   std::vector<int> ids_;
-  int last_updates_ = 0;
-  long long last_increments_ = 0, updates_ = 0, increments_ = 0;
+  int last_updates_ = 0, last_relaxations_ = 0;
+  long long last_increments_ = 0, updates_ = 0, increments_ = 0, relaxations_ = 0;
 
  private:
   void AddPose(int id, const Vec& p) {
     const int n = size();
     poses_.push_back(p);
     info_.push_back(Vec{});
+    links_at_.emplace_back();
     rank_of_[id] = n;
     ids_.push_back(id);
   }
@@ -133,6 +142,8 @@ class SgdIncremental::Impl {
     const double theta = PoseAt(c.a)[2] + c.z.theta();
     const Vector3 w = sgd_internal::WorldInformationDiagonal(c.information, std::cos(theta), std::sin(theta));
     links_.push_back({c, {w.x(), w.y(), w.z()}, 0});
+    links_at_[c.a].push_back(static_cast<int>(links_.size()) - 1);
+    links_at_[c.b].push_back(static_cast<int>(links_.size()) - 1);
     for (int k = c.a + 1; k <= c.b; ++k)
       for (int j = 0; j < 3; ++j) info_[k][j] += w[j];
     last_increments_ += c.b - c.a;
@@ -146,6 +157,7 @@ class SgdIncremental::Impl {
       if (cursor_ >= links_.size()) {
         if (next_from_ == kNone) return;
         const int from = next_from_;
+
         next_from_ = kNone;
         cursor_ = static_cast<size_t>(
             std::partition_point(links_.begin(), links_.end(), [&](const Link& l) { return l.c.b <= from; }) -
@@ -156,6 +168,40 @@ class SgdIncremental::Impl {
       if (Update(l.c, /*with_own=*/true, options_.relaxation, &l.w, l.refreshed++))
         next_from_ = std::min(next_from_, l.c.a);
     }
+  }
+
+  // Bounded: `budget` single-pose relaxations, cycling from the newest pose to the oldest (docs/sgd.md
+  // §5.3). Each costs the pose's links, not the poses after it.
+  void RelaxPoses(int budget) {
+    for (int u = 0; u < budget && size() > 1; ++u) {
+      if (relax_cursor_ <= 1) relax_cursor_ = poses_.size();  // pose 0 is the gauge
+      Relax(static_cast<int>(--relax_cursor_));
+    }
+  }
+
+  // Gauss-Newton on pose i alone, the others held: the 3x3 step of the constraints at i with their true
+  // Jacobians, including the lever arm of i's heading that the increments ignore (docs/sgd.md §5.3).
+  void Relax(int i) {
+    Matrix3 h = Matrix3::Zero();
+    Vector3 g = Vector3::Zero();
+    for (int li : links_at_[i]) {
+      const sgd_internal::Constraint& c = links_[li].c;
+      const sgd_internal::Residual res = sgd_internal::ResidualAt(c, poses_[c.a], poses_[c.b]);
+      const Matrix3 w = sgd_internal::WorldInformation(c.information, poses_[c.a][2] + c.z.theta());
+      Matrix3 J_r_p = -Matrix3::Identity();  // the residual's Jacobian in pose i (i = b)
+      if (c.a == i) {
+        J_r_p = Matrix3::Identity();
+        J_r_p(0, 2) = -res.q.y();
+        J_r_p(1, 2) = res.q.x();
+      }
+      h += J_r_p.transpose() * w * J_r_p;
+      g += J_r_p.transpose() * w * res.r;
+    }
+    const Vector3 step = -h.ldlt().solve(g);
+    ++last_relaxations_;
+    ++relaxations_;
+    if (!step.allFinite()) return;
+    for (int j = 0; j < 3; ++j) poses_[i][j] += step[j];
   }
 
   // One constraint's step (docs/sgd.md §5.2). The loop's compliance C_j = sum 1/M_kj over its increments
@@ -212,9 +258,11 @@ class SgdIncremental::Impl {
   std::vector<Vec> poses_;  // world (x, y, theta) by rank, theta unwrapped
   std::vector<Vec> info_;   // M_k: the information of increment k (k >= 1), its confidence
   std::vector<Link> links_;
-  std::vector<Vec> share_;  // scratch of Update
-  size_t cursor_ = 0;       // the next constraint of the refresh sweep
-  int next_from_ = kNone;   // lowest pose a volatile update started at, for the next sweep
+  std::vector<Vec> share_;                  // scratch of Update
+  std::vector<std::vector<int>> links_at_;  // the links of each pose (indices into links_)
+  size_t relax_cursor_ = 0;                 // the pose after the next one to relax
+  size_t cursor_ = 0;                       // the next constraint of the refresh sweep
+  int next_from_ = kNone;                   // lowest pose a volatile update started at, for the next sweep
 };
 
 SgdIncremental::SgdIncremental(const SgdIncrementalOptions& options) {
@@ -235,5 +283,7 @@ int SgdIncremental::last_step_updates() const { return impl_->last_updates_; }
 long long SgdIncremental::last_step_increments() const { return impl_->last_increments_; }
 long long SgdIncremental::updates() const { return impl_->updates_; }
 long long SgdIncremental::increments_touched() const { return impl_->increments_; }
+int SgdIncremental::last_step_relaxations() const { return impl_->last_relaxations_; }
+long long SgdIncremental::relaxations() const { return impl_->relaxations_; }
 
 }  // namespace loopbench

@@ -28,6 +28,7 @@ double Since(std::chrono::steady_clock::time_point t0) {
 bool SgdIncrementalOptions::IsValid(std::string* error) const {
   const char* why = nullptr;
   if (updates_per_step < 0) why = "updates_per_step must be >= 0";
+  if (relaxations_per_step < 0) why = "relaxations_per_step must be >= 0";
   if (!(relaxation > 0 && relaxation <= 2)) why = "relaxation must be in (0, 2]";
   if (!(volatile_sigmas >= 0) || !std::isfinite(volatile_sigmas))
     why = "volatile_sigmas must be finite, >= 0";
@@ -66,6 +67,7 @@ SgdIncrementalSummary SolveSgdIncremental(const SgdIncrementalOptions& options, 
   }
   s.updates = sgd.updates();
   s.increments_touched = sgd.increments_touched();
+  s.relaxations = sgd.relaxations();
   s.mean_step_seconds = s.steps ? s.step_seconds / s.steps : 0.0;
   WriteBack(sgd, problem);
   s.incremental_chi2 = Chi2(*problem);
@@ -87,6 +89,7 @@ SgdIncrementalSummary SolveSgdIncremental(const SgdIncrementalOptions& options, 
 
 nlohmann::json ToJson(const SgdIncrementalOptions& o) {
   return {{"updates_per_step", o.updates_per_step},
+          {"relaxations_per_step", o.relaxations_per_step},
           {"relaxation", o.relaxation},
           {"decay", o.decay},
           {"volatile_sigmas", o.volatile_sigmas},
@@ -100,6 +103,7 @@ nlohmann::json ToJson(const SgdIncrementalSummary& s) {
           {"max_updates_in_a_step", s.max_updates_in_a_step},
           {"increments_touched", s.increments_touched},
           {"max_increments_in_a_step", s.max_increments_in_a_step},
+          {"relaxations", s.relaxations},
           {"final_passes", s.final_passes},
           {"step_seconds", s.step_seconds},
           {"mean_step_seconds", s.mean_step_seconds},

@@ -2,9 +2,10 @@
 
 // Online SGD on the incremental state, after Olson, Leonard & Teller, "Spatially-adaptive learning rates for
 // online incremental SLAM" (RSS 2007): poses and constraints arrive in pose order (model/step.h); every
-// increment keeps its accumulated information (its confidence), a constraint's step is sized by that
-// information along its loop, and each step does a bounded number of constraint updates, confined to the
-// poses after the lowest pose that moved. The rule is ours where the paper could not be read: docs/sgd.md §5.
+// increment keeps its accumulated information (its confidence), a new constraint's step is sized by that
+// information along its loop, and each step then does a bounded number of single-pose Gauss-Newton
+// relaxations (and, optionally, refresh updates of earlier constraints over the volatile suffix). The rule
+// is ours where the paper could not be read: docs/sgd.md §5.
 
 #include <functional>
 #include <memory>
@@ -21,7 +22,10 @@ class SgdIncremental;
 
 struct SgdIncrementalOptions {
   // Updates of earlier constraints per step, besides the step's own constraints (each applied once).
-  int updates_per_step = 20;
+  // Off by default: their resting point is not the optimum (docs/sgd.md §5.4).
+  int updates_per_step = 0;
+  // Single-pose Gauss-Newton relaxations per step, each over the pose's own links (docs/sgd.md §5.3).
+  int relaxations_per_step = 2000;
   // A refreshed constraint's step is this fraction of its information-sized step (docs/sgd.md §5.2).
   double relaxation = 0.5;
   // ... and 1 / (1 + decay * t) of that after the constraint's t-th refresh (0: no decay).
@@ -42,8 +46,9 @@ struct SgdIncrementalSummary {
   int constraints = 0;
   long long updates = 0;             // constraint updates in the steps
   int max_updates_in_a_step = 0;     // at most the step's links + updates_per_step
-  long long increments_touched = 0;  // sum over updates of the constraint's span (the work of a step)
+  long long increments_touched = 0;  // sum over updates of the poses written (the work of a step)
   long long max_increments_in_a_step = 0;
+  long long relaxations = 0;  // single-pose relaxations in the steps
   int final_passes = 0;
   double step_seconds = 0.0;  // sum over the steps (steady clock)
   double mean_step_seconds = 0.0;
@@ -82,6 +87,8 @@ class SgdIncremental {
   long long last_step_increments() const;
   long long updates() const;
   long long increments_touched() const;
+  int last_step_relaxations() const;  // at most relaxations_per_step
+  long long relaxations() const;
 
  private:
   class Impl;
