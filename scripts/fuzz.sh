@@ -4,24 +4,27 @@
 # corpus size per target (docs/development.md "Fuzzing"): corpus is libFuzzer's (seeds included), new the
 # inputs it saved to DIR/corpus/TARGET (this run's and earlier runs').
 #
-#   scripts/fuzz.sh [--time SECONDS] [--jobs N] [--rss-mb MB] [--out DIR] [--no-build] [TARGET...]
+#   scripts/fuzz.sh [--time SECONDS] [--jobs N] [--rss-mb MB] [--timeout SECONDS] [--out DIR] [--no-build]
+#                   [TARGET...]
 #
-# TARGET: g2o, toro, isam, format, engines (default: all). --time 120, --jobs 2, --rss-mb 2048,
-# --out out/fuzz. Seeds are generated into DIR/seeds with `loopbench generate small` (and convert); each
-# target's corpus grows in DIR/corpus/TARGET, its crashes, hangs and leaks go to DIR/artifacts/TARGET/,
+# TARGET: g2o, toro, isam, format, engines (default: all). --time 120, --jobs 2, --rss-mb 2048, --out
+# out/fuzz, --timeout 10: the wall seconds an input may take before it counts as a hang (raise it on a
+# loaded machine, where nice 19 can starve a target for longer than that). Seeds are generated into
+# DIR/seeds with `loopbench generate small` (and convert); each target's corpus grows in DIR/corpus/TARGET, its crashes, hangs and leaks go to DIR/artifacts/TARGET/,
 # its log to DIR/logs/TARGET.log. tests/corpus/ (the regression corpus) is read as extra seeds.
 # BUILD_DIR (default build-fuzz) is the clang build; LOOPBENCH a loopbench program for the seeds (default
 # the one built there). Exit status: 0 when no target found anything, 1 otherwise, 2 on bad usage.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-usage() { sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; }
-seconds=120 jobs=2 rss=2048 out=out/fuzz build=yes targets=()
+usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; }
+seconds=120 jobs=2 rss=2048 timeout=10 out=out/fuzz build=yes targets=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --time) seconds=${2:?--time needs seconds}; shift ;;
     --jobs) jobs=${2:?--jobs needs a number}; shift ;;
     --rss-mb) rss=${2:?--rss-mb needs megabytes}; shift ;;
+    --timeout) timeout=${2:?--timeout needs seconds}; shift ;;
     --out) out=${2:?--out needs a directory}; shift ;;
     --no-build) build=no ;;
     -h|--help) usage; exit 0 ;;
@@ -70,7 +73,7 @@ run_target() {
   mkdir -p "$out/corpus/$t" "$out/artifacts/$t" "$out/logs"
   local extra=()
   for d in tests/corpus/*/; do [ -d "$d" ] && extra+=("$d"); done
-  nice -n 19 "$build_dir/fuzz/fuzz_$t" -max_total_time="$seconds" -rss_limit_mb="$rss" -timeout=10 \
+  nice -n 19 "$build_dir/fuzz/fuzz_$t" -max_total_time="$seconds" -rss_limit_mb="$rss" -timeout="$timeout" \
     -print_final_stats=1 -artifact_prefix="$out/artifacts/$t/" "$out/corpus/$t" "$seeds/$t" "${extra[@]}" \
     >"$out/logs/$t.log" 2>&1 || true
 }
