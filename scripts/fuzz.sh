@@ -11,9 +11,9 @@
 # out/fuzz, --timeout 10: the wall seconds an input may take before it counts as a hang (raise it on a
 # loaded machine, where nice 19 can starve a target for longer than that). Seeds are generated into
 # DIR/seeds with `loopbench generate small` (and convert); each target's corpus grows in DIR/corpus/TARGET,
-# its crashes, hangs and leaks go to DIR/artifacts/TARGET/, its log to DIR/logs/TARGET.log. tests/corpus/ (the regression corpus) is read as extra seeds.
-# BUILD_DIR (default build-fuzz) is the clang build; LOOPBENCH a loopbench program for the seeds (default
-# the one built there). Exit status: 0 when no target found anything, 1 otherwise, 2 on bad usage.
+# its crashes, hangs and leaks go to DIR/artifacts/TARGET/, its log to DIR/logs/TARGET.log. tests/corpus/
+# (the regression corpus) is read as extra seeds. BUILD_DIR (default build-fuzz) is the clang build;
+# LOOPBENCH a loopbench program for the seeds (default the one built there). Exit status: 0 when no target found anything, 1 otherwise, 2 on bad usage.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
