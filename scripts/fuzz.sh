@@ -13,11 +13,12 @@
 # DIR/seeds with `loopbench generate small` (and convert); each target's corpus grows in DIR/corpus/TARGET,
 # its crashes, hangs and leaks go to DIR/artifacts/TARGET/, its log to DIR/logs/TARGET.log. tests/corpus/
 # (the regression corpus) is read as extra seeds. BUILD_DIR (default build-fuzz) is the clang build;
-# LOOPBENCH a loopbench program for the seeds (default the one built there). Exit status: 0 when no target found anything, 1 otherwise, 2 on bad usage.
+# LOOPBENCH a loopbench program for the seeds (default the one built there). Exit status: 0 when no
+# target found anything, 1 otherwise, 2 on bad usage.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; }
 seconds=120 jobs=2 rss=2048 timeout=10 out=out/fuzz build=yes targets=()
 while [ $# -gt 0 ]; do
   case "$1" in
