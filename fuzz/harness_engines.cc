@@ -28,8 +28,8 @@ EngineOptions SmallRunOptions() {
   stopping.max_iterations = 5;
   options.SetStopping(stopping);
   options.ceres.max_iterations = 10;
-  // gn's default of 2000 steps on a problem it descends slowly took over 10 s under the sanitizers (a
-  // libFuzzer timeout, tests/corpus/engines/gn_default_iterations_timeout); auto runs SGD, then gn.
+  // gn's default of 2000 steps on a problem it descends slowly is far above the aim (a libFuzzer timeout on
+  // a loaded machine, tests/corpus/engines/gn_default_iterations_timeout); auto runs SGD, then gn.
   options.gn.max_iterations = 10;
   options.auto_sgd_gn.sgd.stopping.min_iterations = 2;
   options.auto_sgd_gn.sgd.stopping.max_iterations = 5;
