@@ -153,6 +153,7 @@ endif()
 loopbench_test(treemap_structure_test)
 loopbench_test(treemap_laps_test loopbench::test_support)
 loopbench_test(treemap_storage_test loopbench::test_support)
+loopbench_test(treemap_relinearize_test)  # fluid relinearisation against Ceres' optimum
 
 # Video frames: the iteration observer, FrameWriter, and the --frames options of solve and olson2006.
 loopbench_test(frames_test)

@@ -35,6 +35,9 @@ bool Slam2DOptions::IsValid(std::string* error) const {
   };
   if (window < 0) return fail("window must be >= 0");
   if (!(sparsification_distance >= 0.0)) return fail("sparsification_distance must be >= 0");
+  if (!(relinearize_threshold >= 0.0) || !std::isfinite(relinearize_threshold)) {
+    return fail("relinearize_threshold must be finite and >= 0");
+  }
   if (!first_pose_covariance.allFinite() ||
       !first_pose_covariance.isApprox(first_pose_covariance.transpose(), 1e-12) ||
       first_pose_covariance.llt().info() != Eigen::Success) {
@@ -150,8 +153,16 @@ const Slam2DStepRecord& Slam2DDriver::Step(const loopbench::Step& step) {
     estimate_[lv + 1] = l.y();
   }
 
-  RawLeaf raw{step.pose, counts_.steps == 0, step.first_pose, step.links, step.observations};
-  const int id = treemap_.AddLeaf(Linearize(raw), options_.window == 0);
+  RawLeaf raw{step.pose, counts_.steps == 0, step.first_pose, step.links, step.observations, {}, {}};
+  const int id = treemap_.AddLeaf(Relinearize(&raw), options_.window == 0);
+  if (options_.relinearize_threshold > 0 && (options_.window > 0 || options_.keep_measurements)) {
+    for (int v : raw.variables) {
+      const int owner = owner_[static_cast<size_t>(v)];
+      GrowTo(&owner_leaves_, owner, std::vector<int>{});
+      std::vector<int>& leaves = owner_leaves_[static_cast<size_t>(owner)];
+      if (leaves.empty() || leaves.back() != id) leaves.push_back(id);
+    }
+  }
   if (options_.window > 0 || options_.keep_measurements) raw_.emplace(id, std::move(raw));
   if (options_.window > 0) window_.push_back(id);
   while (static_cast<int>(window_.size()) > options_.window) {
@@ -174,9 +185,10 @@ const Slam2DStepRecord& Slam2DDriver::Step(const loopbench::Step& step) {
 
   for (int leaf_id : window_) {
     if (leaf_id == id) continue;
-    treemap_.UpdateLeaf(leaf_id, Linearize(raw_.at(leaf_id)));
+    treemap_.UpdateLeaf(leaf_id, Relinearize(&raw_.at(leaf_id)));
     ++counts_.relinearizations;
   }
+  const int drifted = options_.relinearize_threshold > 0 ? RelinearizeDrifted() : 0;
   const Clock::time_point t2 = Clock::now();
   treemap_.Update();
   const Clock::time_point t3 = Clock::now();
@@ -191,6 +203,7 @@ const Slam2DStepRecord& Slam2DDriver::Step(const loopbench::Step& step) {
   record.level = step.level;
   record.leaves = treemap_.leaf_count();
   record.estimated_variables = estimated;
+  record.drift_relinearized = drifted;
   record.bookkeeping_seconds = Seconds(t0, t1);
   record.relinearize_seconds = Seconds(t1, t2);
   record.update_seconds = Seconds(t2, t3);
@@ -236,6 +249,68 @@ TreemapLeaf Slam2DDriver::Linearize(const RawLeaf& raw) const {
   return builder.Build();
 }
 
+TreemapLeaf Slam2DDriver::Relinearize(RawLeaf* raw) {
+  TreemapLeaf leaf = Linearize(*raw);
+  if (options_.relinearize_threshold > 0) {
+    raw->variables = leaf.variables;
+    raw->point.resize(leaf.variables.size());
+    for (size_t i = 0; i < leaf.variables.size(); ++i) {
+      raw->point[i] = estimate_[static_cast<size_t>(leaf.variables[i])];
+    }
+  }
+  return leaf;
+}
+
+bool Slam2DDriver::Drifted(const RawLeaf& raw) const {
+  for (size_t i = 0; i < raw.variables.size(); ++i) {
+    const double now = estimate_[static_cast<size_t>(raw.variables[i])];
+    if (std::abs(now - raw.point[i]) > options_.relinearize_threshold) return true;
+  }
+  return false;
+}
+
+void Slam2DDriver::NoteRefreshed(const std::vector<int>& variables) {
+  if (options_.relinearize_threshold > 0 && !refreshed_all_) {
+    refreshed_.insert(refreshed_.end(), variables.begin(), variables.end());
+  }
+}
+
+int Slam2DDriver::RelinearizeDrifted() {
+  if (options_.relinearize_threshold <= 0) return 0;
+  // Candidates: the held leaves using a refreshed variable (every held leaf after a full estimate).
+  std::vector<int> ids;
+  if (refreshed_all_) {
+    ids.reserve(raw_.size());
+    for (const auto& entry : raw_) ids.push_back(entry.first);
+  } else {
+    std::vector<int> owners;
+    owners.reserve(refreshed_.size());
+    for (int v : refreshed_) owners.push_back(owner_[static_cast<size_t>(v)]);
+    std::sort(owners.begin(), owners.end());
+    owners.erase(std::unique(owners.begin(), owners.end()), owners.end());
+    for (int owner : owners) {
+      if (owner >= static_cast<int>(owner_leaves_.size())) continue;
+      std::vector<int>& leaves = owner_leaves_[static_cast<size_t>(owner)];
+      std::erase_if(leaves, [&](int id) { return !raw_.contains(id); });
+      ids.insert(ids.end(), leaves.begin(), leaves.end());
+    }
+  }
+  refreshed_.clear();
+  refreshed_all_ = false;
+  std::sort(ids.begin(), ids.end());
+  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  int count = 0;
+  for (int id : ids) {
+    RawLeaf& raw = raw_.at(id);
+    if (!treemap_.HasLeaf(id) || !Drifted(raw)) continue;  // joined leaves wait for ForgetJoinedLeaves
+    treemap_.UpdateLeaf(id, Relinearize(&raw));
+    ++count;
+  }
+  counts_.relinearizations += count;
+  counts_.drift_relinearizations += count;
+  return count;
+}
+
 std::vector<int> Slam2DDriver::WindowVariables() const {
   std::vector<int> vars;
   for (int leaf_id : window_) {
@@ -260,6 +335,7 @@ int Slam2DDriver::EstimateVariables(std::vector<int> variables) {
   std::erase_if(variables, [&](int v) { return treemap_.UseCount(v) == 0; });
   const std::vector<double> values = treemap_.Estimate(variables);
   for (size_t i = 0; i < variables.size(); ++i) estimate_[static_cast<size_t>(variables[i])] = values[i];
+  NoteRefreshed(variables);
   return static_cast<int>(values.size());
 }
 
@@ -280,6 +356,7 @@ int Slam2DDriver::StepEstimate(int level) {
                    std::back_inserter(merged));
     const std::vector<double> values = treemap_.Estimate(merged);
     for (size_t i = 0; i < merged.size(); ++i) estimate_[static_cast<size_t>(merged[i])] = values[i];
+    NoteRefreshed(merged);
     return static_cast<int>(merged.size());
   }
   return EstimateVariables(std::move(vars));
@@ -293,6 +370,10 @@ int Slam2DDriver::EstimateAll() {
     estimate_[static_cast<size_t>(v)] = x[v];
     ++count;
   }
+  if (options_.relinearize_threshold > 0) {
+    refreshed_all_ = true;
+    refreshed_.clear();
+  }
   return count;
 }
 
@@ -304,7 +385,7 @@ int Slam2DDriver::RelinearizeAll() {
   ids.reserve(raw_.size());
   for (const auto& entry : raw_) ids.push_back(entry.first);
   std::sort(ids.begin(), ids.end());
-  for (int id : ids) treemap_.UpdateLeaf(id, Linearize(raw_.at(id)));
+  for (int id : ids) treemap_.UpdateLeaf(id, Relinearize(&raw_.at(id)));
   counts_.relinearizations += static_cast<std::int64_t>(ids.size());
   return static_cast<int>(ids.size());
 }

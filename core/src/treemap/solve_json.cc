@@ -72,6 +72,7 @@ nlohmann::json ToJson(const TreemapSolveOptions& o) {
       {"sparsification_distance", d.sparsification_distance},
       {"step_estimate", d.step_estimate == Slam2DOptions::StepEstimate::kLevel ? "level" : "window"},
       {"keep_measurements", d.keep_measurements},
+      {"relinearize_threshold", d.relinearize_threshold},
       {"final_relinearizations", o.final_relinearizations},
       {"convergence_tolerance", o.convergence_tolerance}};
 }
@@ -120,7 +121,8 @@ nlohmann::json ToJson(const TreemapSummary& s) {
             {"landmarks", d.landmarks},
             {"links", d.links},
             {"observations", d.observations},
-            {"relinearizations", d.relinearizations}}},
+            {"relinearizations", d.relinearizations},
+            {"drift_relinearizations", d.drift_relinearizations}}},
           {"backend", ToJson(d.backend)},
           {"trace", trace}};
 }

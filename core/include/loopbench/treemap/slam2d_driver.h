@@ -45,6 +45,10 @@ struct Slam2DOptions {
   StepEstimate step_estimate = StepEstimate::kLevel;
   // Keep the raw measurements of leaves outside the window, so that RelinearizeAll() can relinearise them.
   bool keep_measurements = true;
+  // Fluid relinearisation (docs/treemap.md §1.11), 0 = off: before each step's Update, every leaf whose raw
+  // measurements are still held and one of whose variables' estimate (refreshed by the last estimate) is
+  // more than this (m or rad) from that leaf's linearisation point is relinearised at the current estimate.
+  double relinearize_threshold = 0.0;
   // Record the backend's tree statistics (height, largest node, memory, worst-case cost) after every step.
   // Costs a walk over the tree, outside the timed parts: O(n) per step, so off for the million-landmark run.
   bool record_tree_stats = true;
@@ -63,7 +67,8 @@ struct Slam2DStepRecord {
   int leaves = 0;                  // live leaves after the step
   int estimated_variables = 0;     // scalar variables the step's estimate computed
   double bookkeeping_seconds = 0;  // linearising the new leaf, AddLeaf, Optimize (incl. sparsification)
-  double relinearize_seconds = 0;  // UpdateLeaf on the window
+  double relinearize_seconds = 0;  // UpdateLeaf on the window and on drifted leaves
+  int drift_relinearized = 0;      // leaves outside the window relinearised by relinearize_threshold
   double update_seconds = 0;       // Treemap::Update (the QRs)
   double estimate_seconds = 0;     // Treemap::Estimate (back-substitution)
   TreemapWork work;                // the backend's parts of bookkeeping_seconds in this step
@@ -84,8 +89,9 @@ struct Slam2DStats {
   int landmarks = 0;
   int links = 0;
   int observations = 0;
-  std::int64_t relinearizations = 0;  // UpdateLeaf calls
-  int dropped_poses = 0;              // no leaf uses them any more (marginalised or sparsified)
+  std::int64_t relinearizations = 0;        // UpdateLeaf calls
+  std::int64_t drift_relinearizations = 0;  // of which by relinearize_threshold
+  int dropped_poses = 0;                    // no leaf uses them any more (marginalised or sparsified)
   int sparsified_poses = 0;
   TreemapStats backend;
 };
@@ -114,6 +120,11 @@ class Slam2DDriver {
   // inside the window or keep_measurements) is relinearised at the current estimates. Call EstimateAll()
   // before (so that the linearisation point is the current full estimate) and after. Returns the count.
   int RelinearizeAll();
+  // The fluid policy's round (Step() runs it when relinearize_threshold > 0): every leaf whose raw
+  // measurements are still held and that uses a variable refreshed by an estimate since the last round whose
+  // estimate is more than relinearize_threshold from the leaf's linearisation point is relinearised at the
+  // current estimate. Call Treemap::Update() and an estimate after it. Returns the count.
+  int RelinearizeDrifted();
 
   // The sparsification rule (§1.10) for one pose: still represented, at least sparsification_distance of
   // odometric path behind the newest pose, every leaf using it outside the window, and every pair of those
@@ -149,6 +160,9 @@ class Slam2DDriver {
     SE2 prior_mean;
     std::vector<PoseEdge> links;
     std::vector<Observation> observations;
+    // Linearisation point (relinearize_threshold > 0 only): the leaf's variables and their estimates then.
+    std::vector<int> variables;
+    std::vector<double> point;
   };
 
   void CheckStep(const loopbench::Step& step) const;
@@ -156,6 +170,9 @@ class Slam2DDriver {
   SE2 PoseAt(int pose) const;  // current stored estimate
   Vector2 LandmarkAt(int landmark) const;
   TreemapLeaf Linearize(const RawLeaf& raw) const;
+  TreemapLeaf Relinearize(RawLeaf* raw);  // Linearize, recording the point when the policy is on
+  bool Drifted(const RawLeaf& raw) const;
+  void NoteRefreshed(const std::vector<int>& variables);
   std::vector<int> WindowVariables() const;
   int StepEstimate(int level);
   const std::vector<int>& LiveLevelVariables(int level);  // sorted, dropped ones pruned
@@ -175,6 +192,11 @@ class Slam2DDriver {
   std::map<int, std::vector<int>> level_vars_;  // level -> scalar ids (pruned of dropped ones lazily)
   std::unordered_map<int, RawLeaf> raw_;        // leaf id -> measurements
   std::deque<int> window_;                      // leaf ids, oldest first
+  // relinearize_threshold > 0 only: owner id -> leaf ids with raw measurements (pruned lazily), and the
+  // variables estimated since the last RelinearizeDrifted (all of them after a full estimate).
+  std::vector<std::vector<int>> owner_leaves_;
+  std::vector<int> refreshed_;
+  bool refreshed_all_ = false;
   int last_pose_ = -1;
   int next_var_ = 0;
   Slam2DStats counts_;
