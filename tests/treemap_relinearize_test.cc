@@ -71,13 +71,18 @@ struct PolicyRun {
 
 // Feeds the loop to the driver (every pose kept, no sparsification) and compares its online map with
 // Ceres' optimum. After the last step, at most `rounds` more policy rounds (what a step does: relinearise
-// the drifted leaves, Update, full estimate), no final batch passes.
-PolicyRun Solve(const Problem2D& problem, const Problem2D& optimum, double threshold, int rounds) {
+// the drifted leaves, Update, full estimate), no final batch passes. With `two_levels`, the second half of
+// the poses (and what they first see) is level 1, so the steps there estimate only level 1 and the window.
+PolicyRun Solve(const Problem2D& problem, const Problem2D& optimum, double threshold, int rounds,
+                bool two_levels = false) {
   Slam2DOptions o;
   o.marginalize_poses = false;
   o.relinearize_threshold = threshold;
   Slam2DDriver driver(o);
-  for (const Step& step : RobotSteps(problem)) driver.Step(step);
+  for (Step step : RobotSteps(problem)) {
+    step.level = two_levels && 2 * step.pose >= kPoses ? 1 : 0;
+    driver.Step(step);
+  }
   PolicyRun run;
   while (run.final_rounds < rounds && driver.RelinearizeDrifted() > 0) {
     driver.treemap().Update();
@@ -128,6 +133,25 @@ TEST(FluidRelinearisation, OnlineMapEqualsCeresOptimumOnABiasedLoop) {
   EXPECT_LT(coarse.error, frozen.error);
   std::printf("coarse (1e-2): %.3g, %lld drift relinearisations\n", coarse.error,
               static_cast<long long>(coarse.stats.drift_relinearizations));
+}
+
+// Selective step estimates: the policy sees only the variables they refresh (level 1 and the window), so
+// level 0's leaves wait for the full estimate after the last step; then rounds as above reach the optimum.
+TEST(FluidRelinearisation, SelectiveEstimatesCheckOnlyTheRefreshedVariables) {
+  const Problem2D problem = BiasedLoop();
+  GroundTruthOptions ceres;
+  ceres.function_tolerance = ceres.gradient_tolerance = ceres.parameter_tolerance = 0.0;
+  Problem2D optimum = problem;
+  SolveGroundTruth(ceres, &optimum);
+  const PolicyRun one = Solve(problem, optimum, 1e-9, 0);
+  const PolicyRun two = Solve(problem, optimum, 1e-9, 0, /*two_levels=*/true);
+  EXPECT_GT(two.stats.drift_relinearizations, 0);
+  EXPECT_LT(two.stats.drift_relinearizations, one.stats.drift_relinearizations);
+  const PolicyRun settled = Solve(problem, optimum, 1e-9, 10, /*two_levels=*/true);
+  EXPECT_LT(settled.error, 1e-6) << "after " << settled.final_rounds << " final rounds";
+  std::printf("two levels: %lld drift relinearisations (one level %lld); %d final rounds to %.3g\n",
+              static_cast<long long>(two.stats.drift_relinearizations),
+              static_cast<long long>(one.stats.drift_relinearizations), settled.final_rounds, settled.error);
 }
 
 TEST(FluidRelinearisation, RejectsANegativeThreshold) {

@@ -41,6 +41,8 @@ struct SolveCommandOptions {
   int window = 3;                  // treemap: leaves kept relinearisable
   bool sparsify = false;           // treemap: pose sparsification
   int relinearize = 0;             // treemap: Gauss-Newton passes after the last step
+  // treemap: relinearise leaves that drifted past this each step (0 off)
+  double relinearize_threshold = 0;
   bool marginalize_poses = false;  // treemap: let joins drop old poses (the original's memory behaviour)
   std::string storage = "double";  // treemap: factor storage, double | float (TreemapOptions::Storage)
   bool polish = false;             // run ceres from the engine's result

@@ -109,6 +109,12 @@ int main(int argc, char** argv) {
       ->add_option("--relinearize", solve.relinearize, "treemap: Gauss-Newton passes after the last step")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  solve_cmd
+      ->add_option("--relinearize-threshold", solve.relinearize_threshold,
+                   "treemap: each step, relinearise leaves whose variables moved more than this (m, rad) "
+                   "from their linearisation point (0: off)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   solve_cmd->add_flag("--marginalize-poses", solve.marginalize_poses,
                       "treemap, landmark files: let joins drop old poses (they keep their last estimate)");
   solve_cmd

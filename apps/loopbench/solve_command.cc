@@ -55,6 +55,7 @@ EngineOptions MakeEngineOptions(const SolveCommandOptions& o) {
   t.driver.backend.storage =
       o.storage == "float" ? TreemapOptions::Storage::kFloat : TreemapOptions::Storage::kDouble;
   t.final_relinearizations = o.relinearize;
+  t.driver.relinearize_threshold = o.relinearize_threshold;
   // Every pose keeps a live estimate unless asked: --out then writes the optimum of the final
   // linearisation and final_chi2 means what it says.
   t.marginalize = o.marginalize_poses ? TreemapSolveOptions::Marginalize::kAuto
