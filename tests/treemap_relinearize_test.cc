@@ -66,6 +66,7 @@ Problem2D BiasedLoop() {
 struct PolicyRun {
   double error = 0.0;  // largest difference to the optimum: position (m), heading (rad), landmark (m)
   int final_rounds = 0;
+  int most_in_a_step = 0;  // drift relinearisations
   Slam2DStats stats;
 };
 
@@ -74,10 +75,11 @@ struct PolicyRun {
 // the drifted leaves, Update, full estimate), no final batch passes. With `two_levels`, the second half of
 // the poses (and what they first see) is level 1, so the steps there estimate only level 1 and the window.
 PolicyRun Solve(const Problem2D& problem, const Problem2D& optimum, double threshold, int rounds,
-                bool two_levels = false) {
+                bool two_levels = false, int max_leaves = 0) {
   Slam2DOptions o;
   o.marginalize_poses = false;
   o.relinearize_threshold = threshold;
+  o.relinearize_max_leaves = max_leaves;
   Slam2DDriver driver(o);
   for (Step step : RobotSteps(problem)) {
     step.level = two_levels && 2 * step.pose >= kPoses ? 1 : 0;
@@ -99,6 +101,9 @@ PolicyRun Solve(const Problem2D& problem, const Problem2D& optimum, double thres
                          (driver.LandmarkEstimate(static_cast<int>(j)) - optimum.points[j].estimate).norm());
   }
   run.stats = driver.stats();
+  for (const Slam2DStepRecord& r : driver.trace()) {
+    run.most_in_a_step = std::max(run.most_in_a_step, r.drift_relinearized);
+  }
   return run;
 }
 
@@ -154,12 +159,34 @@ TEST(FluidRelinearisation, SelectiveEstimatesCheckOnlyTheRefreshedVariables) {
               static_cast<long long>(one.stats.drift_relinearizations), settled.final_rounds, settled.error);
 }
 
+// relinearize_max_leaves bounds the work per step; the leaves left over are done in later steps.
+TEST(FluidRelinearisation, MaxLeavesBoundsTheWorkPerStep) {
+  const Problem2D problem = BiasedLoop();
+  GroundTruthOptions ceres;
+  ceres.function_tolerance = ceres.gradient_tolerance = ceres.parameter_tolerance = 0.0;
+  Problem2D optimum = problem;
+  SolveGroundTruth(ceres, &optimum);
+  const PolicyRun all = Solve(problem, optimum, 1e-9, 0);
+  const PolicyRun capped = Solve(problem, optimum, 1e-9, 0, false, 8);
+  const PolicyRun frozen = Solve(problem, optimum, 0.0, 0);
+  EXPECT_GT(all.most_in_a_step, 8);
+  EXPECT_EQ(capped.most_in_a_step, 8);
+  EXPECT_LT(capped.error, 0.1 * frozen.error);
+  const PolicyRun settled = Solve(problem, optimum, 1e-9, 40, false, 8);
+  EXPECT_LT(settled.error, 1e-6) << "after " << settled.final_rounds << " final rounds";
+  std::printf("capped at 8: %.3g after the last step (frozen %.3g), %.3g after %d rounds\n", capped.error,
+              frozen.error, settled.error, settled.final_rounds);
+}
+
 TEST(FluidRelinearisation, RejectsANegativeThreshold) {
   Slam2DOptions o;
   o.relinearize_threshold = -1.0;
   std::string why;
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("relinearize_threshold"), std::string::npos);
+  o.relinearize_threshold = 0.1;
+  o.relinearize_max_leaves = -1;
+  EXPECT_FALSE(o.IsValid(&why));
 }
 
 }  // namespace

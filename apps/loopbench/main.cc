@@ -115,6 +115,11 @@ int main(int argc, char** argv) {
                    "from their linearisation point (0: off)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  solve_cmd
+      ->add_option("--relinearize-max-leaves", solve.relinearize_max_leaves,
+                   "treemap: at most this many of those a step, the most drifted first (0: no cap)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   solve_cmd->add_flag("--marginalize-poses", solve.marginalize_poses,
                       "treemap, landmark files: let joins drop old poses (they keep their last estimate)");
   solve_cmd

@@ -38,6 +38,7 @@ bool Slam2DOptions::IsValid(std::string* error) const {
   if (!(relinearize_threshold >= 0.0) || !std::isfinite(relinearize_threshold)) {
     return fail("relinearize_threshold must be finite and >= 0");
   }
+  if (relinearize_max_leaves < 0) return fail("relinearize_max_leaves must be >= 0");
   if (!first_pose_covariance.allFinite() ||
       !first_pose_covariance.isApprox(first_pose_covariance.transpose(), 1e-12) ||
       first_pose_covariance.llt().info() != Eigen::Success) {
@@ -261,12 +262,12 @@ TreemapLeaf Slam2DDriver::Relinearize(RawLeaf* raw) {
   return leaf;
 }
 
-bool Slam2DDriver::Drifted(const RawLeaf& raw) const {
+double Slam2DDriver::Drift(const RawLeaf& raw) const {
+  double drift = 0.0;
   for (size_t i = 0; i < raw.variables.size(); ++i) {
-    const double now = estimate_[static_cast<size_t>(raw.variables[i])];
-    if (std::abs(now - raw.point[i]) > options_.relinearize_threshold) return true;
+    drift = std::max(drift, std::abs(estimate_[static_cast<size_t>(raw.variables[i])] - raw.point[i]));
   }
-  return false;
+  return drift;
 }
 
 void Slam2DDriver::NoteRefreshed(const std::vector<int>& variables) {
@@ -297,15 +298,28 @@ int Slam2DDriver::RelinearizeDrifted() {
   }
   refreshed_.clear();
   refreshed_all_ = false;
+  ids.insert(ids.end(), pending_.begin(), pending_.end());
+  pending_.clear();
   std::sort(ids.begin(), ids.end());
   ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
-  int count = 0;
+  std::vector<std::pair<double, int>> drifted;  // (drift, leaf id); joined leaves wait for ForgetJoinedLeaves
   for (int id : ids) {
-    RawLeaf& raw = raw_.at(id);
-    if (!treemap_.HasLeaf(id) || !Drifted(raw)) continue;  // joined leaves wait for ForgetJoinedLeaves
-    treemap_.UpdateLeaf(id, Relinearize(&raw));
-    ++count;
+    const auto it = raw_.find(id);
+    if (it == raw_.end() || !treemap_.HasLeaf(id)) continue;
+    const double drift = Drift(it->second);
+    if (drift > options_.relinearize_threshold) drifted.emplace_back(drift, id);
   }
+  const auto cap = static_cast<size_t>(options_.relinearize_max_leaves);
+  if (cap > 0 && drifted.size() > cap) {
+    std::nth_element(drifted.begin(), drifted.begin() + static_cast<long>(cap), drifted.end(),
+                     [](const auto& a, const auto& b) { return a.first > b.first; });
+    for (size_t k = cap; k < drifted.size(); ++k) pending_.push_back(drifted[k].second);
+    drifted.resize(cap);
+    std::sort(drifted.begin(), drifted.end(),
+              [](const auto& a, const auto& b) { return a.second < b.second; });
+  }
+  for (const auto& [drift, id] : drifted) treemap_.UpdateLeaf(id, Relinearize(&raw_.at(id)));
+  const int count = static_cast<int>(drifted.size());
   counts_.relinearizations += count;
   counts_.drift_relinearizations += count;
   return count;

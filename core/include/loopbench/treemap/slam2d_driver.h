@@ -49,6 +49,8 @@ struct Slam2DOptions {
   // measurements are still held and one of whose variables' estimate (refreshed by the last estimate) is
   // more than this (m or rad) from that leaf's linearisation point is relinearised at the current estimate.
   double relinearize_threshold = 0.0;
+  // At most this many such leaves a step, the most drifted first; the rest wait for the next (0: no cap).
+  int relinearize_max_leaves = 0;
   // Record the backend's tree statistics (height, largest node, memory, worst-case cost) after every step.
   // Costs a walk over the tree, outside the timed parts: O(n) per step, so off for the million-landmark run.
   bool record_tree_stats = true;
@@ -170,8 +172,8 @@ class Slam2DDriver {
   SE2 PoseAt(int pose) const;  // current stored estimate
   Vector2 LandmarkAt(int landmark) const;
   TreemapLeaf Linearize(const RawLeaf& raw) const;
-  TreemapLeaf Relinearize(RawLeaf* raw);  // Linearize, recording the point when the policy is on
-  bool Drifted(const RawLeaf& raw) const;
+  TreemapLeaf Relinearize(RawLeaf* raw);   // Linearize, recording the point when the policy is on
+  double Drift(const RawLeaf& raw) const;  // largest |estimate - linearisation point| over its variables
   void NoteRefreshed(const std::vector<int>& variables);
   std::vector<int> WindowVariables() const;
   int StepEstimate(int level);
@@ -196,6 +198,7 @@ class Slam2DDriver {
   // variables estimated since the last RelinearizeDrifted (all of them after a full estimate).
   std::vector<std::vector<int>> owner_leaves_;
   std::vector<int> refreshed_;
+  std::vector<int> pending_;  // drifted leaves left over by relinearize_max_leaves
   bool refreshed_all_ = false;
   int last_pose_ = -1;
   int next_var_ = 0;
