@@ -99,8 +99,12 @@ for t in "${targets[@]}"; do
   ft=$(sed -n 's/.* ft: \([0-9]*\).*/\1/p' <<<"$last")
   corpus=$(sed -n 's/.* corp: \([0-9]*\).*/\1/p' <<<"$last")
   saved=$(find "$out/corpus/$t" -type f | wc -l)
-  found=$(find "$out/artifacts/$t" -type f -newer "$out/logs/.start" | wc -l)
+  # A slow-unit-* artifact is libFuzzer's note of an input over 10 s that still finished (wall time, so a
+  # loaded machine makes them): listed, not a finding. Crashes, leaks, timeouts and reports are findings.
+  found=$(find "$out/artifacts/$t" -type f -newer "$out/logs/.start" ! -name 'slow-unit-*' | wc -l)
+  slow=$(find "$out/artifacts/$t" -type f -newer "$out/logs/.start" -name 'slow-unit-*' | wc -l)
   result=clean
+  [ "$slow" -eq 0 ] || result="clean ($slow slow unit(s) in $out/artifacts/$t/: replay them alone)"
   if [ "$found" -gt 0 ] || grep -qE '^==[0-9]+==ERROR|runtime error:|^SUMMARY: libFuzzer' "$log"; then
     result="FOUND $found artifact(s): $out/artifacts/$t/ (log $log)"
     status=1
