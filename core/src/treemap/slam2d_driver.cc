@@ -278,46 +278,46 @@ void Slam2DDriver::NoteRefreshed(const std::vector<int>& variables) {
 
 int Slam2DDriver::RelinearizeDrifted() {
   if (options_.relinearize_threshold <= 0) return 0;
-  // Candidates: the held leaves using a refreshed variable (every held leaf after a full estimate).
-  std::vector<int> ids;
+  // Candidates: the held leaves using a refreshed variable (every held leaf after a full estimate), and those
+  // a cap left over. Joined leaves are skipped (they wait for ForgetJoinedLeaves).
+  std::vector<std::pair<double, int>> drifted;  // (drift, leaf id)
+  auto consider = [&](int id, const RawLeaf& raw) {
+    if (!treemap_.HasLeaf(id)) return;
+    const double drift = Drift(raw);
+    if (drift > options_.relinearize_threshold) drifted.emplace_back(drift, id);
+  };
   if (refreshed_all_) {
-    ids.reserve(raw_.size());
-    for (const auto& entry : raw_) ids.push_back(entry.first);
+    for (const auto& [id, raw] : raw_) consider(id, raw);
   } else {
     std::vector<int> owners;
     owners.reserve(refreshed_.size());
     for (int v : refreshed_) owners.push_back(owner_[static_cast<size_t>(v)]);
     std::sort(owners.begin(), owners.end());
     owners.erase(std::unique(owners.begin(), owners.end()), owners.end());
+    std::vector<int> ids = pending_;
     for (int owner : owners) {
       if (owner >= static_cast<int>(owner_leaves_.size())) continue;
       std::vector<int>& leaves = owner_leaves_[static_cast<size_t>(owner)];
       std::erase_if(leaves, [&](int id) { return !raw_.contains(id); });
       ids.insert(ids.end(), leaves.begin(), leaves.end());
     }
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    for (int id : ids) {
+      if (const auto it = raw_.find(id); it != raw_.end()) consider(id, it->second);
+    }
   }
   refreshed_.clear();
   refreshed_all_ = false;
-  ids.insert(ids.end(), pending_.begin(), pending_.end());
   pending_.clear();
-  std::sort(ids.begin(), ids.end());
-  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
-  std::vector<std::pair<double, int>> drifted;  // (drift, leaf id); joined leaves wait for ForgetJoinedLeaves
-  for (int id : ids) {
-    const auto it = raw_.find(id);
-    if (it == raw_.end() || !treemap_.HasLeaf(id)) continue;
-    const double drift = Drift(it->second);
-    if (drift > options_.relinearize_threshold) drifted.emplace_back(drift, id);
-  }
   const auto cap = static_cast<size_t>(options_.relinearize_max_leaves);
   if (cap > 0 && drifted.size() > cap) {
     std::nth_element(drifted.begin(), drifted.begin() + static_cast<long>(cap), drifted.end(),
                      [](const auto& a, const auto& b) { return a.first > b.first; });
     for (size_t k = cap; k < drifted.size(); ++k) pending_.push_back(drifted[k].second);
     drifted.resize(cap);
-    std::sort(drifted.begin(), drifted.end(),
-              [](const auto& a, const auto& b) { return a.second < b.second; });
   }
+  std::sort(drifted.begin(), drifted.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
   for (const auto& [drift, id] : drifted) treemap_.UpdateLeaf(id, Relinearize(&raw_.at(id)));
   const int count = static_cast<int>(drifted.size());
   counts_.relinearizations += count;
