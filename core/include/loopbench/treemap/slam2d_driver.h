@@ -6,8 +6,8 @@
 // odometry: marginalize_poses and sparsify on) and TmSlamDriver2DP (pose graphs: marginalize_poses off,
 // the step's links in one leaf that takes part in the window) (§1.12). Differences from the original, on
 // purpose: g2o's errors (treemap/linearize.h), the first pose's prior in the first step's leaf (§4), and
-// relinearisation of the newest `window` leaves every step (§1.11). Per step: new variables, first
-// linearisation (§1.11), Update() and a selective estimate of the current level and the window (§1.5).
+// relinearisation of the newest `window` leaves every step, and optionally of drifted leaves (§1.11). Per
+// step: new variables, first linearisation, Update(), a selective estimate of the level and window (§1.5).
 
 #include <cstddef>
 #include <cstdint>
