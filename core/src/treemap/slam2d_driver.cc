@@ -313,7 +313,9 @@ int Slam2DDriver::RelinearizeDrifted() {
   const auto cap = static_cast<size_t>(options_.relinearize_max_leaves);
   if (cap > 0 && drifted.size() > cap) {
     std::nth_element(drifted.begin(), drifted.begin() + static_cast<long>(cap), drifted.end(),
-                     [](const auto& a, const auto& b) { return a.first > b.first; });
+                     [](const auto& a, const auto& b) {  // ties: the lower leaf id first
+                       return a.first != b.first ? a.first > b.first : a.second < b.second;
+                     });
     for (size_t k = cap; k < drifted.size(); ++k) pending_.push_back(drifted[k].second);
     drifted.resize(cap);
   }
