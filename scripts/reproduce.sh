@@ -8,7 +8,8 @@
 #   scripts/reproduce.sh --quick [--out DIR] [--only ...]   each step at its quick scale into DIR (default
 #                                                           out/reproduce-quick); results/ is not touched
 #
-# Steps: olson2006 treemap_building corridors_first laps pose_graphs million_loop complexity bench figures.
+# Steps: olson2006 treemap_building corridors_first laps pose_graphs million_loop complexity solver_speed bench
+# figures.
 # The full run refuses a tree with uncommitted changes (--allow-dirty overrides, and the provenance then
 # says -dirty); --quick warns. Public data files come from LOOPBENCH_DATA (default ../shared/data); steps
 # that need a missing file are skipped and listed (the full run then exits 1). BUILD_DIR (default build) is
@@ -17,7 +18,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; }
 quick=no out="" only="" allow_dirty=no
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -149,6 +150,17 @@ complexity() {
   "$b/experiments/complexity/complexity" "${args[@]}" --out "$r/complexity" >/dev/null
 }
 
+solver_speed() {  # auto and gn beside Ceres on M3500 and a generated 10,000-pose world
+  local world runs=5
+  need "$m3500"
+  [ "$quick" = yes ] && runs=1
+  world=$(mktemp -d)
+  "$lb" generate manhattan --poses 10000 --seed 1 --out "$world" >/dev/null
+  /usr/bin/python3 scripts/solver_speed.py --loopbench "$lb" --runs $runs --out "$r/solver_speed" "$m3500" \
+    "$world/world.g2o"
+  rm -rf "$world"
+}
+
 bench() {
   if [ "$quick" = yes ]; then BUILD_DIR=$b scripts/bench.sh run --quick --out "$r/bench"; else BUILD_DIR=$b scripts/bench.sh record; fi
 }
@@ -160,6 +172,7 @@ step laps laps
 step pose_graphs pose_graphs
 step million_loop million_loop
 step complexity complexity
+step solver_speed solver_speed
 step bench bench
 step figures env BUILD_DIR="$b" scripts/figures.sh "$r" "$r/figures"
 
