@@ -220,6 +220,47 @@ TEST(Auto, ReachesAtLeastCeresBestOnAPoorInitialWorld) {
   EXPECT_LE(s.final_chi2, ceres_best * (1 + 1e-9)) << "ceres --init best: " << ceres_best;
 }
 
+// A world poor enough (extra rotation noise 0.4 rad) that SGD then gn ends in a local minimum far above
+// what the chi-square law allows: the goodness-of-fit check retries from the chordal start, keeps that
+// minimum, and ends at least as low as Ceres from its best of four starts.
+TEST(Auto, RetriesFromTheChordalStartWhenTheMinimumFailsTheFitTest) {
+  ManhattanOptions options;
+  options.poses = 1000;
+  options.seed = 2;
+  options.extra_rotation_sigma = 0.4;
+  const Problem2D world = GenerateManhattan(options).problem;
+  AutoOptions no_retry;
+  no_retry.fit_sigmas = 0.0;
+  Problem2D stalled = world;
+  const AutoSummary first = SolveAuto(no_retry, &stalled);
+  EXPECT_FALSE(first.retried);
+
+  Problem2D problem = world;
+  const AutoSummary s = SolveAuto(AutoOptions{}, &problem);
+  EXPECT_GT(first.final_chi2, s.fit_threshold) << "the world no longer exercises the retry";
+  EXPECT_EQ(s.redundancy, 3 * static_cast<int>(world.edges.size() - world.poses.size() + 1));
+  EXPECT_TRUE(s.retried);
+  EXPECT_TRUE(s.retry_kept);
+  EXPECT_TRUE(s.converged);
+  EXPECT_LT(s.final_chi2, s.fit_threshold);
+  EXPECT_DOUBLE_EQ(s.final_chi2, Chi2(problem)) << "the kept minimum is the problem's estimate";
+  Problem2D best = world;
+  GroundTruthOptions ceres;
+  ceres.initialisations = GroundTruthOptions::Best();
+  const double ceres_best = SolveGroundTruth(ceres, &best).best().final_chi2;
+  EXPECT_LE(s.final_chi2, ceres_best * (1 + 1e-9)) << "ceres --init best: " << ceres_best;
+}
+
+TEST(Auto, RejectsANegativeFitThreshold) {
+  AutoOptions options;
+  options.fit_sigmas = -1.0;
+  std::string why;
+  EXPECT_FALSE(options.IsValid(&why));
+  EXPECT_NE(why.find("fit_sigmas"), std::string::npos);
+  Problem2D problem = testing::SquareLoop(Vector3(0.3, -0.2, 0.4), testing::Anisotropic());
+  EXPECT_THROW(SolveAuto(options, &problem), std::invalid_argument);
+}
+
 TEST(Auto, SkipsSgdWhenTheGaugeIsNotOnePose) {
   Problem2D problem = testing::SquareLoop(Vector3(0.3, -0.2, 0.4), testing::Anisotropic());
   problem.fixed_poses = {0, 2};

@@ -37,10 +37,10 @@ struct SolveCommandOptions {
   double relative_decrease = 0.0;  // iterative engines: stop when chi2 falls by less than this fraction
   std::string order = "file";      // sgd: file | shuffled
   std::string state = "incremental";  // sgd: incremental | global | relative
-  std::uint64_t seed = 1;          // sgd: shuffle seed
-  int window = 3;                  // treemap: leaves kept relinearisable
-  bool sparsify = false;           // treemap: pose sparsification
-  int relinearize = 0;             // treemap: Gauss-Newton passes after the last step
+  std::uint64_t seed = 1;             // sgd: shuffle seed
+  int window = 3;                     // treemap: leaves kept relinearisable
+  bool sparsify = false;              // treemap: pose sparsification
+  int relinearize = 0;                // treemap: Gauss-Newton passes after the last step
   // treemap: relinearise leaves that drifted past this each step (0 off)
   double relinearize_threshold = 0;
   int relinearize_max_leaves = 0;  // treemap: at most this many of those a step (0: no cap)
@@ -57,6 +57,7 @@ struct SolveCommandOptions {
   int sgd_iterations = 300;           // auto: at most this many SGD passes before gn
   int sgd_min_iterations = 20;        // auto: at least this many
   double sgd_decrease = 0.05;         // auto: SGD until a pass lowers chi2 by less than this fraction
+  double fit_sigmas = 3.0;            // auto: retry from the chordal start above r + this * sqrt(2r)
   std::string command_line;
 };
 int RunSolve(const SolveCommandOptions& options);

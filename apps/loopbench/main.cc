@@ -166,6 +166,12 @@ int main(int argc, char** argv) {
                    "auto: SGD until a pass lowers chi2 by less than this fraction, then gn")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  solve_cmd
+      ->add_option("--fit-sigmas", solve.fit_sigmas,
+                   "auto: a minimum with chi2 above r + this * sqrt(2r) (r: redundancy) is retried from the "
+                   "chordal start and the lower kept; 0: never")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
 
   StatsCommandOptions stats;
   CLI::App* stats_cmd =

@@ -59,8 +59,8 @@ EngineOptions MakeEngineOptions(const SolveCommandOptions& o) {
   t.driver.relinearize_max_leaves = o.relinearize_max_leaves;
   // Every pose keeps a live estimate unless asked: --out then writes the optimum of the final
   // linearisation and final_chi2 means what it says.
-  t.marginalize = o.marginalize_poses ? TreemapSolveOptions::Marginalize::kAuto
-                                      : TreemapSolveOptions::Marginalize::kNo;
+  t.marginalize =
+      o.marginalize_poses ? TreemapSolveOptions::Marginalize::kAuto : TreemapSolveOptions::Marginalize::kNo;
   if (std::string why; !t.IsValid(&why)) throw UsageError(why);
   options.gn.max_iterations = o.max_iterations > 0 ? o.max_iterations : 2000;
   options.gn.function_tolerance = o.function_tolerance;
@@ -71,6 +71,7 @@ EngineOptions MakeEngineOptions(const SolveCommandOptions& o) {
   a.sgd.seed = o.seed;
   a.sgd.stopping.max_iterations = o.sgd_iterations;
   a.sgd.stopping.relative_decrease = o.sgd_decrease;
+  a.fit_sigmas = o.fit_sigmas;
   if (std::string why; !a.IsValid(&why)) throw UsageError(why);
   return options;
 }
@@ -116,11 +117,15 @@ EngineSummary RunWithFrames(const SolveCommandOptions& o, const EngineOptions& b
   if (o.engine == "treemap") {
     std::unique_ptr<TreemapFrameWriter> frames = TreemapFrames(o, *problem, &options.treemap);
     EngineSummary summary = RunEngine(o.engine, options, problem);
-    *frames_json = {{"dir", o.frames}, {"every", o.every},       {"written", frames->frames()},
-                    {"truth", o.frames_truth}, {"plan", o.frames_plan}};
+    *frames_json = {{"dir", o.frames},
+                    {"every", o.every},
+                    {"written", frames->frames()},
+                    {"truth", o.frames_truth},
+                    {"plan", o.frames_plan}};
     return summary;
   }
-  if (!problem->points.empty()) throw UsageError("--frames draws pose graphs only; " + o.in + " has landmarks");
+  if (!problem->points.empty())
+    throw UsageError("--frames draws pose graphs only; " + o.in + " has landmarks");
   FrameWriter frames(MakeFrameOptions(o), FrameBounds(*problem));  // the start's bounds: no jumps
   StoppingRule stopping = options.sgd.stopping;
   stopping.observer = [&](const TracePoint& t) { frames.Observe(*problem, t); };
@@ -138,7 +143,8 @@ void Prepare(const SolveCommandOptions& o, const EngineInfo& info, Problem2D* pr
   if (!info.pose_graphs && problem->points.empty())
     throw UsageError("engine '" + o.engine + "' solves landmark problems only; " + o.in + " has none");
   if (info.single_pose_gauge && (problem->GaugePoses().size() != 1 || !problem->fixed_points.empty()))
-    throw UsageError("engine '" + o.engine + "' needs a gauge of one pose; " + o.in + " fixes several vertices");
+    throw UsageError("engine '" + o.engine + "' needs a gauge of one pose; " + o.in +
+                     " fixes several vertices");
   if (o.engine == "ceres" || info.incremental) return;  // Ceres starts itself; incremental engines step
   Initialisation init;
   ParseInitialisation(o.init, &init);

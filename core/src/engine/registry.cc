@@ -294,12 +294,13 @@ const std::vector<EngineInfo>& Engines() {
        true,
        true},
       {"gn",
-       "Gauss-Newton with a Levenberg-Marquardt fallback (analytic Jacobians, CHOLMOD supernodal Cholesky)",
+       "Gauss-Newton with a Levenberg-Marquardt fallback (analytic Jacobians, CHOLMOD Cholesky)",
        {"--init", "--max-iterations", "--function-tolerance", "--trace"}},
       {"auto",
-       "the optimum: SGD passes until one lowers chi2 by < 5 % (at least 20, at most 300), then gn",
+       "the optimum: SGD passes until one lowers chi2 by < 5 % (at least 20, at most 300), then gn; "
+       "from the chordal start too when chi2 fails the goodness-of-fit test",
        {"--init", "--max-iterations", "--function-tolerance", "--trace", "--sgd-iterations",
-        "--sgd-min-iterations", "--sgd-decrease", "--order", "--seed"}},
+        "--sgd-min-iterations", "--sgd-decrease", "--fit-sigmas", "--order", "--seed"}},
       {"sgd-incremental",
        "Olson's online SGD (RSS 2007): poses fed in id order, per-pose information sizes each step, bounded "
        "work per step",
