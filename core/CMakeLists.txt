@@ -16,6 +16,7 @@ add_library(loopbench_core STATIC
   src/relax/gauss_seidel.cc
   src/relax/mlr.cc
   src/sgd/olson.cc
+  src/sgd/constraint_store.cc
   src/sgd/sgd_common.cc
   src/sgd/state_spaces.cc
   src/sgd/prefix_tree.cc

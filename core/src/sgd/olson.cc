@@ -6,8 +6,10 @@
 #include <limits>
 #include <memory>
 #include <stdexcept>
+#include <utility>
 
 #include "loopbench/model/chi2.h"
+#include "loopbench/sgd/constraint_store.h"
 #include "loopbench/sgd/prefix_tree.h"
 #include "sgd_common.h"
 
@@ -15,7 +17,6 @@ namespace loopbench {
 namespace {
 
 using Vec = WeightedPrefixTree::Vec;
-using sgd_internal::Constraint;
 using sgd_internal::WorldInformationDiagonal;
 
 // A running sum of the preconditioner's terms below this fraction of their magnitudes has cancelled: far
@@ -25,45 +26,48 @@ constexpr double kCancellation = 1e-9;
 // The incremental state (docs/sgd.md §1.2-§1.8).
 class Olson : public sgd_internal::StateBase {
  public:
-  Olson(const SgdOptions& options, Problem2D* problem) : StateBase(options, problem) {}
+  using StateBase::StateBase;
 
   void Iterate(int iteration) override {
     const int n = static_cast<int>(poses_.size());
     // Preconditioner M over increments 1..n-1 (difference array) and gamma, both from the current poses.
-    m_delta_.assign(n + 1, Vec{});
-    std::vector<Vec>& m_delta = m_delta_;
+    // One buffer of n + 1 serves the difference array, then the weights 1 / M (in place), then the tree's
+    // prefix sums: the incremental state holds 72 bytes a pose besides the store.
+    std::vector<Vec> buffer = tree_.ReleaseWeights();
+    buffer.assign(n + 1, Vec{});
     Vec gamma;
     gamma.fill(std::numeric_limits<double>::infinity());
-    for (const Constraint& c : constraints_) {
-      const double theta = poses_[c.a][2] + c.z.theta();  // the error's frame: see WorldInformationDiagonal
-      const Vector3 w = WorldInformationDiagonal(c.information, std::cos(theta), std::sin(theta));
+    for (std::int64_t k = 0; k < store_.num_constraints(); ++k) {
+      const SgdConstraint& c = store_.constraint(k);
+      const double theta = poses_[c.a][2] + c.theta;  // the error's frame: see WorldInformationDiagonal
+      const Vector3 w = WorldInformationDiagonal(store_.information(k), std::cos(theta), std::sin(theta));
       for (int j = 0; j < 3; ++j) {
-        m_delta[c.a + 1][j] += w[j];
-        m_delta[c.b + 1][j] -= w[j];
+        buffer[c.a + 1][j] += w[j];
+        buffer[c.b + 1][j] -= w[j];
         gamma[j] = std::min(gamma[j], w[j]);
       }
     }
-    weight_.assign(n, Vec{});
-    std::vector<Vec>& weight = weight_;
     Vec m{}, magnitude{};
     bool cancelled = false;
     for (int k = 1; k < n; ++k) {
       for (int j = 0; j < 3; ++j) {
-        m[j] += m_delta[k][j];
-        magnitude[j] += std::abs(m_delta[k][j]);
+        const double delta = buffer[k][j];
+        m[j] += delta;
+        magnitude[j] += std::abs(delta);
         // M_k > 0: every increment is spanned by a constraint (connected graph). The running sum cancels
         // when information differs by more than double precision holds (1e200 next to 1).
         cancelled = cancelled || !(m[j] > kCancellation * magnitude[j]);
-        weight[k][j] = 1.0 / m[j];
+        buffer[k][j] = 1.0 / m[j];
       }
     }
-    if (cancelled) SpanWeights(&weight);
-    tree_.Reset(poses_, weight);
+    if (cancelled) SpanWeights(&buffer);
+    tree_.Reset(&poses_, std::move(buffer));
 
     const Vec alpha = sgd_internal::LearningRate(gamma, iteration);
-    for (int index : NextOrder()) {
-      const Constraint& c = constraints_[index];
-      const sgd_internal::Residual res = sgd_internal::ResidualAt(c, tree_.Pose(c.a), tree_.Pose(c.b));
+    ForEachInOrder([&](int index) {
+      const SgdConstraint& c = store_.constraint(index);
+      const sgd_internal::Residual res = sgd_internal::ResidualAt(
+          c.x, c.y, c.theta, store_.information(index), tree_.Pose(c.a), tree_.Pose(c.b));
       const Vec wsum = tree_.WeightSum(c.a, c.b);
       const Vector3 beta = sgd_internal::ClampedStep(res, c.b - c.a, alpha);
       Vec step;
@@ -73,10 +77,11 @@ class Olson : public sgd_internal::StateBase {
         step[j] = wsum[j] > 0 ? beta[j] / wsum[j] : 0.0;
       }
       tree_.AddWeighted(c.a, c.b, step);
-    }
+    });
     tree_.Flatten(&poses_);
-    WriteBack();
   }
+
+  std::size_t Bytes() const override { return StateBase::Bytes() + tree_.Bytes(); }
 
   // The weights 1 / M_k with M_k summed from positive terms only (no cancellation), for when the
   // difference array cancels: every constraint adds its diag(W) to the O(log N) nodes of a segment tree
@@ -84,9 +89,10 @@ class Olson : public sgd_internal::StateBase {
   void SpanWeights(std::vector<Vec>* weight) const {
     const int n = static_cast<int>(poses_.size());
     std::vector<Vec> node(2 * static_cast<size_t>(n), Vec{});
-    for (const Constraint& c : constraints_) {
-      const double theta = poses_[c.a][2] + c.z.theta();
-      const Vector3 w = WorldInformationDiagonal(c.information, std::cos(theta), std::sin(theta));
+    for (std::int64_t k = 0; k < store_.num_constraints(); ++k) {
+      const SgdConstraint& c = store_.constraint(k);
+      const double theta = poses_[c.a][2] + c.theta;
+      const Vector3 w = WorldInformationDiagonal(store_.information(k), std::cos(theta), std::sin(theta));
       for (int l = c.a + 1 + n, r = c.b + 1 + n; l < r; l >>= 1, r >>= 1) {
         for (int j = 0; j < 3; ++j) {
           if (l & 1) node[l][j] += w[j];
@@ -105,8 +111,7 @@ class Olson : public sgd_internal::StateBase {
   }
 
  private:
-  WeightedPrefixTree tree_;
-  std::vector<Vec> m_delta_, weight_;  // per-iteration scratch, kept to avoid reallocating
+  WeightedPrefixTree tree_;  // holds the weight buffer between iterations, to avoid reallocating
 };
 
 }  // namespace
@@ -142,6 +147,25 @@ bool SgdOptions::IsValid(std::string* error) const {
   return stopping.IsValid(error);
 }
 
+namespace {
+
+std::unique_ptr<sgd_internal::StateBase> MakeState(const SgdOptions& options, SgdConstraintStore* store) {
+  if (std::string why; !options.IsValid(&why)) throw std::invalid_argument("SgdOptions: " + why);
+  switch (options.state) {
+    case SgdOptions::State::kGlobal:
+      return sgd_internal::MakeGlobalState(options, store);
+    case SgdOptions::State::kRelative:
+      return sgd_internal::MakeRelativeState(options, store);
+    case SgdOptions::State::kIncremental:
+      break;
+  }
+  return std::make_unique<Olson>(options, store);
+}
+
+SE2 ToSe2(const Vec& p) { return SE2(p[0], p[1], p[2]); }
+
+}  // namespace
+
 IterativeSummary SolveSgd(const SgdOptions& options, Problem2D* problem) {
   if (std::string why; !options.IsValid(&why)) throw std::invalid_argument("SgdOptions: " + why);
   if (!problem->points.empty())
@@ -152,20 +176,17 @@ IterativeSummary SolveSgd(const SgdOptions& options, Problem2D* problem) {
   const std::vector<int> gauge = problem->GaugePoses();
   const SE2 gauge_before = gauge.empty() ? SE2() : problem->poses[gauge.front()].estimate;
 
-  std::unique_ptr<sgd_internal::StateBase> state;
-  switch (options.state) {
-    case SgdOptions::State::kGlobal:
-      state = sgd_internal::MakeGlobalState(options, problem);
-      break;
-    case SgdOptions::State::kRelative:
-      state = sgd_internal::MakeRelativeState(options, problem);
-      break;
-    case SgdOptions::State::kIncremental:
-      state = std::make_unique<Olson>(options, problem);
-      break;
-  }
+  std::vector<int> by_rank;
+  SgdConstraintStore store = SgdConstraintStore::FromProblem(*problem, &by_rank);
+  const std::unique_ptr<sgd_internal::StateBase> state = MakeState(options, &store);
   IterativeSummary summary = RunIterations(
-      "sgd", options.stopping, [&](int iteration) { state->Iterate(iteration); },
+      "sgd", options.stopping,
+      [&](int iteration) {
+        state->Iterate(iteration);
+        // The problem holds every iteration's estimate, theta left unwrapped as the state keeps it.
+        for (size_t r = 0; r < by_rank.size(); ++r)
+          problem->poses[by_rank[r]].estimate = ToSe2(store.poses()[r]);
+      },
       [&] { return Chi2(*problem); });
 
   // Move the map rigidly so the gauge pose is where it was. chi2 is invariant to this up to rounding, so
@@ -174,6 +195,25 @@ IterativeSummary SolveSgd(const SgdOptions& options, Problem2D* problem) {
     const SE2 correction = gauge_before * Inverse(problem->poses[gauge.front()].estimate);
     for (PoseVertex& v : problem->poses) v.estimate = correction * v.estimate;
     summary.final_chi2 = Chi2(*problem);
+  }
+  return summary;
+}
+
+IterativeSummary SolveSgd(const SgdOptions& options, SgdConstraintStore* store, std::size_t* state_bytes) {
+  std::vector<Vec>& poses = store->poses();
+  const SE2 gauge_before = poses.empty() ? SE2() : ToSe2(poses.front());
+  const std::unique_ptr<sgd_internal::StateBase> state = MakeState(options, store);
+  IterativeSummary summary = RunIterations(
+      "sgd", options.stopping, [&](int iteration) { state->Iterate(iteration); },
+      [&] { return Chi2(*store); });
+  if (state_bytes) *state_bytes = state->Bytes();
+  if (!poses.empty()) {  // as above, with pose 0 as the gauge
+    const SE2 correction = gauge_before * Inverse(ToSe2(poses.front()));
+    for (Vec& p : poses) {
+      const SE2 moved = correction * ToSe2(p);
+      p = {moved.x(), moved.y(), moved.theta()};
+    }
+    summary.final_chi2 = Chi2(*store);
   }
   return summary;
 }

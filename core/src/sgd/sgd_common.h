@@ -1,8 +1,8 @@
 #pragma once
 
-// What the three SGD state spaces (docs/sgd.md §1.2, §1.12) share: constraints in Olson's orientation, the
-// world-frame residual and information, the learning rate's gamma, the per-dimension clamp and the order of
-// constraints. Internal to core/src/sgd.
+// What the three SGD state spaces (docs/sgd.md §1.2, §1.12) share: the constraint store they read and
+// update (sgd/constraint_store.h), the world-frame residual and information, the learning rate's gamma, the
+// per-dimension clamp and the order of constraints. Internal to core/src/sgd.
 
 #include <array>
 #include <cmath>
@@ -13,20 +13,20 @@
 
 #include "loopbench/geometry/angles.h"
 #include "loopbench/model/problem2d.h"
+#include "loopbench/sgd/constraint_store.h"
 #include "loopbench/sgd/olson.h"
 
 namespace loopbench::sgd_internal {
 
 using Vec = std::array<double, 3>;
 
-// A constraint in Olson's orientation: a < b in id rank, z ~ p_a^-1 p_b, information in a's frame.
+// A constraint in Olson's orientation, a < b in id rank, z ~ p_a^-1 p_b, information in a's frame: the
+// online engine's (sgd/incremental.cc); the batch states read SgdConstraintStore.
 struct Constraint {
   int a, b;
   SE2 z;
   Matrix3 information;
 };
-
-std::vector<Constraint> OrientConstraints(const Problem2D& problem, const std::vector<int>& rank);
 
 // The information in the world frame. g2o's error is e = t2v(Z^-1 Xa^-1 Xb), whose translation lives in the
 // frame of p_a (+) z: e = -B^T r with B = blockdiag(R(theta_a + theta_z), 1) and r the world-frame residual,
@@ -59,21 +59,31 @@ struct Residual {
   Vector2 q;
 };
 
-inline Residual ResidualAt(const Constraint& c, const Vec& pa, const Vec& pb) {
+inline Residual ResidualAt(double zx, double zy, double ztheta, const Matrix3& information, const Vec& pa,
+                           const Vec& pb) {
   const double cos_a = std::cos(pa[2]), sin_a = std::sin(pa[2]);
   Residual out;
-  out.q = Vector2(cos_a * c.z.x() - sin_a * c.z.y(), sin_a * c.z.x() + cos_a * c.z.y());
+  out.q = Vector2(cos_a * zx - sin_a * zy, sin_a * zx + cos_a * zy);
   // Summed left to right as the incremental engine always has, so that its results stay bit for bit.
-  out.r =
-      Vector3(pa[0] + cos_a * c.z.x() - sin_a * c.z.y() - pb[0],
-              pa[1] + sin_a * c.z.x() + cos_a * c.z.y() - pb[1], NormalizeAngle(pa[2] + c.z.theta() - pb[2]));
-  const double theta_e = pa[2] + c.z.theta();
-  out.d = 2.0 * WorldInformationTimes(c.information, std::cos(theta_e), std::sin(theta_e), out.r);
+  out.r = Vector3(pa[0] + cos_a * zx - sin_a * zy - pb[0], pa[1] + sin_a * zx + cos_a * zy - pb[1],
+                  NormalizeAngle(pa[2] + ztheta - pb[2]));
+  const double theta_e = pa[2] + ztheta;
+  out.d = 2.0 * WorldInformationTimes(information, std::cos(theta_e), std::sin(theta_e), out.r);
   return out;
 }
 
+inline Residual ResidualAt(const Constraint& c, const Vec& pa, const Vec& pb) {
+  return ResidualAt(c.z.x(), c.z.y(), c.z.theta(), c.information, pa, pb);
+}
+
+// Constraint k of the store at the current poses.
+inline Residual ResidualAt(const SgdConstraintStore& store, std::int64_t k, const std::vector<Vec>& poses) {
+  const SgdConstraint& c = store.constraint(k);
+  return ResidualAt(c.x, c.y, c.theta, store.information(k), poses[c.a], poses[c.b]);
+}
+
 // gamma_j = min over constraints of W_jj at the current poses (docs/sgd.md §1.4).
-Vec Gamma(const std::vector<Constraint>& constraints, const std::vector<Vec>& poses);
+Vec Gamma(const SgdConstraintStore& store, const std::vector<Vec>& poses);
 
 // The clamped step of pose b towards p_a (+) z (§1.3, §1.6): beta_j = span alpha_j d_j, |beta_j| <= |r_j|.
 inline Vector3 ClampedStep(const Residual& res, double span, const Vec& alpha) {
@@ -98,24 +108,36 @@ inline void Shuffle(std::vector<int>* order, std::mt19937_64* engine) {
   for (size_t i = order->size(); i > 1; --i) std::swap((*order)[i - 1], (*order)[(*engine)() % i]);
 }
 
-// The problem's poses by id rank, its constraints oriented, and the order of one pass.
+// A state space over the store: its poses are the state (updated in place), its constraints the data.
 class StateBase {
  public:
-  StateBase(const SgdOptions& options, Problem2D* problem);
+  StateBase(const SgdOptions& options, SgdConstraintStore* store);
   virtual ~StateBase() = default;
   virtual void Iterate(int iteration) = 0;
+  // Heap bytes of the state besides the store at its peak in an iteration (from sizes).
+  virtual std::size_t Bytes() const { return order_.capacity() * sizeof(int); }
 
  protected:
-  // The constraint order of the next pass (reshuffled with Order::kShuffled).
-  const std::vector<int>& NextOrder();
-  // Copies poses_ into the problem (theta left unwrapped, as the state keeps it).
-  void WriteBack();
+  // Calls f(k) for every constraint index k in the order of the next pass (reshuffled with
+  // Order::kShuffled, file order otherwise).
+  template <typename F>
+  void ForEachInOrder(F&& f) {
+    const int m = static_cast<int>(store_.num_constraints());
+    if (options_.order != SgdOptions::Order::kShuffled) {
+      for (int k = 0; k < m; ++k) f(k);
+      return;
+    }
+    if (order_.empty()) {  // built on first use: file order needs no copy of it
+      order_.resize(m);
+      for (int k = 0; k < m; ++k) order_[k] = k;
+    }
+    Shuffle(&order_, &engine_);
+    for (int k : order_) f(k);
+  }
 
   SgdOptions options_;
-  Problem2D* problem_;
-  std::vector<int> by_rank_;  // rank -> pose index
-  std::vector<Constraint> constraints_;
-  std::vector<Vec> poses_;  // world (x, y, theta) by rank
+  SgdConstraintStore& store_;
+  std::vector<Vec>& poses_;  // the store's: world (x, y, theta) by rank
 
  private:
   std::mt19937_64 engine_;
@@ -123,7 +145,7 @@ class StateBase {
 };
 
 // The state spaces besides the incremental one (olson.cc): sgd/state_spaces.cc.
-std::unique_ptr<StateBase> MakeGlobalState(const SgdOptions& options, Problem2D* problem);
-std::unique_ptr<StateBase> MakeRelativeState(const SgdOptions& options, Problem2D* problem);
+std::unique_ptr<StateBase> MakeGlobalState(const SgdOptions& options, SgdConstraintStore* store);
+std::unique_ptr<StateBase> MakeRelativeState(const SgdOptions& options, SgdConstraintStore* store);
 
 }  // namespace loopbench::sgd_internal

@@ -45,35 +45,37 @@ class GlobalState : public StateBase {
   void Iterate(int iteration) override {
     const int n = static_cast<int>(poses_.size());
     std::vector<Vector3> m(n, Vector3::Zero());
-    for (const Constraint& c : constraints_) {
-      const Residual res = ResidualAt(c, poses_[c.a], poses_[c.b]);
-      const Matrix3 w = WorldInformation(c.information, poses_[c.a][2] + c.z.theta());
+    for (std::int64_t k = 0; k < store_.num_constraints(); ++k) {
+      const SgdConstraint& c = store_.constraint(k);
+      const Residual res = ResidualAt(store_, k, poses_);
+      const Matrix3 w = WorldInformation(store_.information(k), poses_[c.a][2] + c.theta);
       m[c.b] += w.diagonal();
       if (c.a != 0) m[c.a] += DiagonalOfJtWJ(JacobianA(res.q), w);
     }
     weight_.resize(n);
     for (int i = 0; i < n; ++i) weight_[i] = InverseDiagonal(m[i]);
 
-    const Vec alpha = LearningRate(Gamma(constraints_, poses_), iteration);
-    for (int index : NextOrder()) {
-      const Constraint& c = constraints_[index];
-      const Residual res = ResidualAt(c, poses_[c.a], poses_[c.b]);
+    const Vec alpha = LearningRate(Gamma(store_, poses_), iteration);
+    ForEachInOrder([&](int index) {
+      const SgdConstraint& c = store_.constraint(index);
+      const Residual res = ResidualAt(store_, index, poses_);
       const bool moves_a = c.a != 0;
       const Vector3 beta = ClampedStep(res, moves_a ? 2 : 1, alpha);
       const Matrix3 j_a = JacobianA(res.q);
       Matrix3 a = weight_[c.b].asDiagonal();
       if (moves_a) a += j_a * weight_[c.a].asDiagonal() * j_a.transpose();
       Vector3 lambda;
-      if (!SolveLambda(a, beta, &lambda)) continue;
+      if (!SolveLambda(a, beta, &lambda)) return;
       const Vector3 step_b = weight_[c.b].cwiseProduct(lambda);
       for (int j = 0; j < 3; ++j) poses_[c.b][j] += step_b[j];
       if (moves_a) {
         const Vector3 step_a = weight_[c.a].cwiseProduct(j_a.transpose() * lambda);
         for (int j = 0; j < 3; ++j) poses_[c.a][j] += step_a[j];
       }
-    }
-    WriteBack();
+    });
   }
+
+  std::size_t Bytes() const override { return StateBase::Bytes() + 2 * weight_.capacity() * sizeof(Vector3); }
 
  private:
   // J_e_pa with e = p_b - p_a (+) z and q = R(theta_a) t_z.
@@ -95,7 +97,7 @@ class GlobalState : public StateBase {
 // are recomposed when next read: O(N) a constraint.
 class RelativeState : public StateBase {
  public:
-  RelativeState(const SgdOptions& options, Problem2D* problem) : StateBase(options, problem) {
+  RelativeState(const SgdOptions& options, SgdConstraintStore* store) : StateBase(options, store) {
     const int n = static_cast<int>(poses_.size());
     delta_.resize(n);
     for (int k = 1; k < n; ++k) delta_[k] = Between(ToSe2(poses_[k - 1]), ToSe2(poses_[k]));
@@ -107,18 +109,19 @@ class RelativeState : public StateBase {
     const int n = static_cast<int>(poses_.size());
     Recompose(n - 1);
     std::vector<Vector3> m(n, Vector3::Zero());
-    for (const Constraint& c : constraints_) {
-      const Matrix3 w = WorldInformation(c.information, poses_[c.a][2] + c.z.theta());
+    for (std::int64_t i = 0; i < store_.num_constraints(); ++i) {
+      const SgdConstraint& c = store_.constraint(i);
+      const Matrix3 w = WorldInformation(store_.information(i), poses_[c.a][2] + c.theta);
       for (int k = c.a + 1; k <= c.b; ++k) m[k] += DiagonalOfJtWJ(Jacobian(k, c.b), w);
     }
     weight_.resize(n);
     for (int k = 1; k < n; ++k) weight_[k] = InverseDiagonal(m[k]);
 
-    const Vec alpha = LearningRate(Gamma(constraints_, poses_), iteration);
-    for (int index : NextOrder()) {
-      const Constraint& c = constraints_[index];
+    const Vec alpha = LearningRate(Gamma(store_, poses_), iteration);
+    ForEachInOrder([&](int index) {
+      const SgdConstraint& c = store_.constraint(index);
       Recompose(c.b);
-      const Residual res = ResidualAt(c, poses_[c.a], poses_[c.b]);
+      const Residual res = ResidualAt(store_, index, poses_);
       // p_b moves by beta (along r, towards p_a (+) z), to first order.
       const Vector3 beta = ClampedStep(res, c.b - c.a, alpha);
       Matrix3 a = Matrix3::Zero();
@@ -127,15 +130,18 @@ class RelativeState : public StateBase {
         a += j * weight_[k].asDiagonal() * j.transpose();
       }
       Vector3 lambda;
-      if (!SolveLambda(a, beta, &lambda)) continue;
+      if (!SolveLambda(a, beta, &lambda)) return;
       for (int k = c.a + 1; k <= c.b; ++k) {
         const Vector3 step = weight_[k].cwiseProduct(Jacobian(k, c.b).transpose() * lambda);
         delta_[k] = delta_[k] * SE2::FromVector(step);
       }
       valid_ = std::min(valid_, c.a);
-    }
+    });
     Recompose(n - 1);
-    WriteBack();
+  }
+
+  std::size_t Bytes() const override {
+    return StateBase::Bytes() + delta_.capacity() * sizeof(SE2) + 2 * weight_.capacity() * sizeof(Vector3);
   }
 
  private:
@@ -167,12 +173,12 @@ class RelativeState : public StateBase {
 
 }  // namespace
 
-std::unique_ptr<StateBase> MakeGlobalState(const SgdOptions& options, Problem2D* problem) {
-  return std::make_unique<GlobalState>(options, problem);
+std::unique_ptr<StateBase> MakeGlobalState(const SgdOptions& options, SgdConstraintStore* store) {
+  return std::make_unique<GlobalState>(options, store);
 }
 
-std::unique_ptr<StateBase> MakeRelativeState(const SgdOptions& options, Problem2D* problem) {
-  return std::make_unique<RelativeState>(options, problem);
+std::unique_ptr<StateBase> MakeRelativeState(const SgdOptions& options, SgdConstraintStore* store) {
+  return std::make_unique<RelativeState>(options, store);
 }
 
 }  // namespace loopbench::sgd_internal

@@ -10,11 +10,13 @@
 // the state space: the incremental one above, or the global and relative ones of the talk's state-space
 // comparison (§1.12), with the same learning rate, preconditioner and clamp.
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 
 #include "loopbench/model/iterative.h"
 #include "loopbench/model/problem2d.h"
+#include "loopbench/sgd/constraint_store.h"
 
 namespace loopbench {
 
@@ -40,6 +42,15 @@ const char* ToString(SgdOptions::State state);
 // False (state untouched) for any other name.
 bool ParseSgdState(const std::string& name, SgdOptions::State* state);
 
+// Builds an SgdConstraintStore from the problem (sgd/constraint_store.h), runs the kernel on it and writes
+// every iteration's poses back; chi2 is the problem's.
 IterativeSummary SolveSgd(const SgdOptions& options, Problem2D* problem);
+
+// The same kernel on a store, whose poses are the estimate; chi2 is Chi2(store). Pose 0 is the root and the
+// gauge (the result is moved rigidly so that it keeps its estimate). `state_bytes`: the heap bytes of the
+// engine's own state besides the store, at its peak within an iteration (incremental: 72 a pose; file order
+// adds nothing per constraint, shuffled order 4 bytes).
+IterativeSummary SolveSgd(const SgdOptions& options, SgdConstraintStore* store,
+                          std::size_t* state_bytes = nullptr);
 
 }  // namespace loopbench
