@@ -127,6 +127,7 @@ loopbench_test(sgd_state_test)  # the global and relative state spaces; --state
 target_compile_definitions(sgd_state_test PRIVATE LOOPBENCH_CLI="$<TARGET_FILE:loopbench>")
 add_dependencies(sgd_state_test loopbench)
 loopbench_test(lumped_test)
+loopbench_test(sgd_store_test)  # the compact store, streamed from the Manhattan generator
 
 # Frese 2006: the treemap backend.
 loopbench_test(treemap_backend_test loopbench::test_support)

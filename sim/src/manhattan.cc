@@ -175,16 +175,11 @@ nlohmann::json M3500ReferenceStats() {
           {"noise_sigma", 0.02236}};
 }
 
-ManhattanWorld GenerateManhattan(const ManhattanOptions& o) {
-  if (std::string why; !o.IsValid(&why)) throw std::invalid_argument("ManhattanOptions: " + why);
-  Random walk_rng = Random::Stream(o.seed, 1), closure_rng = Random::Stream(o.seed, 2),
-         noise_rng = Random::Stream(o.seed, 3), rotation_rng = Random::Stream(o.seed, 4);
-  ManhattanWorld world;
-  ManhattanStats& s = world.stats;
-  const int n = o.poses;
-  s.poses = n;
+namespace {
 
-  // The true walk.
+// The true walk: a cell and heading per pose, and the turn counts.
+std::vector<Cell> Walk(const ManhattanOptions& o, Random& walk_rng, ManhattanStats* s) {
+  const int n = o.poses;
   std::vector<Cell> cells;
   cells.reserve(n);
   cells.push_back({0, 0, 0});
@@ -203,22 +198,82 @@ ManhattanWorld GenerateManhattan(const ManhattanOptions& o) {
         turn = 2;
       }
     }
-    (turn == 0 ? s.straight : turn == 1 ? s.left : turn == 2 ? s.u_turn : s.right)++;
+    (turn == 0 ? s->straight : turn == 1 ? s->left : turn == 2 ? s->u_turn : s->right)++;
     c.dir = (c.dir + turn) % 4;
     c.x += kDx[c.dir];
     c.y += kDy[c.dir];
     cells.push_back(c);
   }
-  world.true_poses.reserve(n);
-  for (const Cell& c : cells)
-    world.true_poses.emplace_back(o.grid_step * c.x, o.grid_step * c.y, kHeading[c.dir]);
+  return cells;
+}
 
+SE2 TruePose(const ManhattanOptions& o, const Cell& c) {
+  return SE2(o.grid_step * c.x, o.grid_step * c.y, kHeading[c.dir]);
+}
+
+struct Offset {
+  int dx, dy, d2;
+};
+
+struct Neighbour {
+  int cell, d2;
+};
+
+// Spatial hash: every visited cell gets a dense index; poses are listed by cell in increasing order
+// (counting sort), and each cell keeps the list of visited cells within range with their squared distance.
+struct Neighbourhood {
+  std::vector<int> cell_of_pose, first_pose, poses_by_cell, first_neighbour;
+  std::vector<Neighbour> neighbours;
+  int num_cells = 0;
+};
+
+Neighbourhood BuildNeighbourhood(const std::vector<Cell>& cells, const std::vector<Offset>& offsets,
+                                 ManhattanStats* s) {
+  const int n = static_cast<int>(cells.size());
+  Neighbourhood h;
+  std::unordered_map<std::uint64_t, int> cell_index;
+  cell_index.reserve(static_cast<size_t>(n) / 2);
+  h.cell_of_pose.resize(n);
+  for (int k = 0; k < n; ++k) {
+    const auto [it, inserted] =
+        cell_index.try_emplace(CellKey(cells[k].x, cells[k].y), static_cast<int>(cell_index.size()));
+    h.cell_of_pose[k] = it->second;
+  }
+  const int num_cells = h.num_cells = static_cast<int>(cell_index.size());
+  h.first_pose.assign(num_cells + 1, 0);
+  h.poses_by_cell.resize(n);
+  for (int k = 0; k < n; ++k) ++h.first_pose[h.cell_of_pose[k] + 1];
+  for (int c = 0; c < num_cells; ++c) {
+    s->busiest_cell_visits = std::max(s->busiest_cell_visits, h.first_pose[c + 1]);
+    h.first_pose[c + 1] += h.first_pose[c];
+  }
+  {
+    std::vector<int> fill(h.first_pose.begin(), h.first_pose.end() - 1);
+    for (int k = 0; k < n; ++k) h.poses_by_cell[fill[h.cell_of_pose[k]]++] = k;
+  }
+  h.first_neighbour.assign(num_cells + 1, 0);
+  std::vector<int> cell_x(num_cells), cell_y(num_cells);
+  for (int k = 0; k < n; ++k) {
+    cell_x[h.cell_of_pose[k]] = cells[k].x;
+    cell_y[h.cell_of_pose[k]] = cells[k].y;
+  }
+  for (int c = 0; c < num_cells; ++c) {
+    for (const Offset& off : offsets) {
+      const auto it = cell_index.find(CellKey(cell_x[c] + off.dx, cell_y[c] + off.dy));
+      if (it != cell_index.end()) h.neighbours.push_back({it->second, off.d2});
+    }
+    h.first_neighbour[c + 1] = static_cast<int>(h.neighbours.size());
+  }
+  return h;
+}
+
+// The loop closures (newer, older) in the order drawn, with their statistics in *s.
+std::vector<Closure> FindClosures(const ManhattanOptions& o, const std::vector<Cell>& cells,
+                                  Random& closure_rng, ManhattanStats* s) {
   // Cell offsets within range, and the closure weight at each squared distance.
+  const int n = o.poses;
   const int reach = static_cast<int>(std::floor(o.max_closure_distance / o.grid_step + 1e-9));
   const double max_d2 = std::pow(o.max_closure_distance / o.grid_step, 2) * (1 + 1e-12);
-  struct Offset {
-    int dx, dy, d2;
-  };
   std::vector<Offset> offsets;
   for (int dx = -reach; dx <= reach; ++dx) {
     for (int dy = -reach; dy <= reach; ++dy) {
@@ -230,62 +285,23 @@ ManhattanWorld GenerateManhattan(const ManhattanOptions& o) {
     const double d = o.grid_step * std::sqrt(static_cast<double>(d2));
     weight[d2] = 1.0 / (1.0 + std::pow(d / o.closure_falloff_distance, o.closure_falloff_power));
   }
+  const Neighbourhood h = BuildNeighbourhood(cells, offsets, s);
+  s->distinct_cells = h.num_cells;
 
-  // Spatial hash: every visited cell gets a dense index; poses are listed by cell in increasing order
-  // (counting sort), and each cell keeps the list of visited cells within range with their squared distance.
-  std::unordered_map<std::uint64_t, int> cell_index;
-  cell_index.reserve(static_cast<size_t>(n) / 2);
-  std::vector<int> cell_of_pose(n);
-  for (int k = 0; k < n; ++k) {
-    const auto [it, inserted] =
-        cell_index.try_emplace(CellKey(cells[k].x, cells[k].y), static_cast<int>(cell_index.size()));
-    cell_of_pose[k] = it->second;
-  }
-  const int num_cells = static_cast<int>(cell_index.size());
-  std::vector<int> first_pose(num_cells + 1, 0), poses_by_cell(n);
-  for (int k = 0; k < n; ++k) ++first_pose[cell_of_pose[k] + 1];
-  for (int c = 0; c < num_cells; ++c) {
-    s.busiest_cell_visits = std::max(s.busiest_cell_visits, first_pose[c + 1]);
-    first_pose[c + 1] += first_pose[c];
-  }
-  {
-    std::vector<int> fill(first_pose.begin(), first_pose.end() - 1);
-    for (int k = 0; k < n; ++k) poses_by_cell[fill[cell_of_pose[k]]++] = k;
-  }
-  struct Neighbour {
-    int cell, d2;
-  };
-  std::vector<int> first_neighbour(num_cells + 1, 0);
-  std::vector<Neighbour> neighbours;
-  {
-    std::vector<int> cell_x(num_cells), cell_y(num_cells);
-    for (int k = 0; k < n; ++k) {
-      cell_x[cell_of_pose[k]] = cells[k].x;
-      cell_y[cell_of_pose[k]] = cells[k].y;
-    }
-    for (int c = 0; c < num_cells; ++c) {
-      for (const Offset& off : offsets) {
-        const auto it = cell_index.find(CellKey(cell_x[c] + off.dx, cell_y[c] + off.dy));
-        if (it != cell_index.end()) neighbours.push_back({it->second, off.d2});
-      }
-      first_neighbour[c + 1] = static_cast<int>(neighbours.size());
-    }
-  }
-
-  // Loop closures. eligible[c] = how many of cell c's poses are old enough to close with the current pose
-  // (a prefix of its list, since the lists are in pose order). An attempt picks a cell with probability
+  // eligible[c] = how many of cell c's poses are old enough to close with the current pose (a prefix of
+  // its list, since the lists are in pose order). An attempt picks a cell with probability
   // eligible * w(d) / total, then one of its eligible poses uniformly: the same as picking a pose with
   // probability w(d) / total, in O(neighbouring cells) instead of O(candidates).
-  std::vector<int> eligible(num_cells, 0);
+  std::vector<int> eligible(h.num_cells, 0);
   std::vector<Closure> closures;
   closures.reserve(static_cast<size_t>(o.closure_attempts * n) + 16);
   std::vector<int> chosen, separations, by_d2(weight.size(), 0);
   separations.reserve(closures.capacity());
   for (int k = 0; k < n; ++k) {
-    if (const int j = k - o.closure_min_separation; j >= 0) ++eligible[cell_of_pose[j]];
-    const int c = cell_of_pose[k];
-    const auto begin = neighbours.begin() + first_neighbour[c],
-               end = neighbours.begin() + first_neighbour[c + 1];
+    if (const int j = k - o.closure_min_separation; j >= 0) ++eligible[h.cell_of_pose[j]];
+    const int c = h.cell_of_pose[k];
+    const auto begin = h.neighbours.begin() + h.first_neighbour[c],
+               end = h.neighbours.begin() + h.first_neighbour[c + 1];
     double total = o.closure_miss_weight;
     bool any = false;
     for (auto nb = begin; nb != end; ++nb) {
@@ -306,24 +322,43 @@ ManhattanWorld GenerateManhattan(const ManhattanOptions& o) {
           u -= cell_weight;
         }
         const int pick = std::clamp(static_cast<int>(u / weight[hit->d2]), 0, eligible[hit->cell] - 1);
-        const int j = poses_by_cell[first_pose[hit->cell] + pick];
+        const int j = h.poses_by_cell[h.first_pose[hit->cell] + pick];
         chosen.push_back(j);
         closures.push_back({k, j});
         ++by_d2[hit->d2];
         separations.push_back(k - j);
       }
     }
-    if (s.closures_per_pose.size() <= chosen.size()) s.closures_per_pose.resize(chosen.size() + 1, 0);
-    ++s.closures_per_pose[chosen.size()];
+    if (s->closures_per_pose.size() <= chosen.size()) s->closures_per_pose.resize(chosen.size() + 1, 0);
+    ++s->closures_per_pose[chosen.size()];
     std::sort(chosen.begin(), chosen.end());
     for (size_t i = 1; i < chosen.size(); ++i) {
       if (chosen[i] != chosen[i - 1]) continue;
-      ++s.duplicate_closures;
-      if (i == 1 || chosen[i - 2] != chosen[i]) ++s.repeated_pairs;
+      ++s->duplicate_closures;
+      if (i == 1 || chosen[i - 2] != chosen[i]) ++s->repeated_pairs;
     }
   }
 
-  // Measurements, dead reckoning and the problem (filled in directly: ids are the indices).
+  if (!separations.empty()) {
+    const auto [lo, hi] = std::minmax_element(separations.begin(), separations.end());
+    s->min_separation = *lo;
+    s->max_separation = *hi;
+    auto mid = separations.begin() + static_cast<std::ptrdiff_t>(separations.size() / 2);
+    std::nth_element(separations.begin(), mid, separations.end());
+    s->median_separation = *mid;
+  }
+  for (size_t d2 = 0; d2 < by_d2.size(); ++d2) {
+    const bool on_grid = std::any_of(offsets.begin(), offsets.end(),
+                                     [&](const Offset& off) { return off.d2 == static_cast<int>(d2); });
+    if (on_grid) s->closures_by_squared_distance.emplace_back(static_cast<int>(d2), by_d2[d2]);
+  }
+  return closures;
+}
+
+// Measurements and dead reckoning, into the sink in the order documented in manhattan.h.
+void Emit(const ManhattanOptions& o, const std::vector<Cell>& cells, const std::vector<Closure>& closures,
+          Random& noise_rng, Random& rotation_rng, ManhattanSink* sink) {
+  const int n = o.poses;
   const double var_xy = o.noise_sigma * o.noise_sigma;
   const double var_theta = var_xy + o.extra_rotation_sigma * o.extra_rotation_sigma;
   Matrix3 information = Matrix3::Zero();
@@ -335,50 +370,99 @@ ManhattanWorld GenerateManhattan(const ManhattanOptions& o) {
     const double extra = o.extra_rotation_sigma > 0 ? rotation_rng.Normal(o.extra_rotation_sigma) : 0.0;
     return SE2(t.x() + nx, t.y() + ny, t.theta() + nt + extra);
   };
-  Problem2D& p = world.problem;
-  p.source = "manhattan seed " + std::to_string(o.seed) + " poses " + std::to_string(n);
-  p.poses.reserve(n);
-  p.edges.reserve(static_cast<size_t>(n - 1) + closures.size());
-  SE2 dead_reckoning = world.true_poses[0];
-  p.poses.push_back({0, dead_reckoning, 0});
+  sink->Begin(n, static_cast<std::int64_t>(n - 1) + static_cast<std::int64_t>(closures.size()));
+  SE2 dead_reckoning = TruePose(o, cells[0]);
+  sink->Pose(0, dead_reckoning, dead_reckoning);
   for (int k = 1; k < n; ++k) {
     const SE2 z = measure(k - 1, k);
-    p.edges.push_back({k - 1, k, z, information, 0});
     dead_reckoning = dead_reckoning * z;
-    p.poses.push_back({k, SE2(dead_reckoning.translation(), NormalizeAngle(dead_reckoning.theta())), 0});
+    sink->Pose(k, SE2(dead_reckoning.translation(), NormalizeAngle(dead_reckoning.theta())),
+               TruePose(o, cells[k]));
+    sink->Edge(k - 1, k, z, information);
   }
   for (const Closure& c : closures) {
     const int from = o.newer_first ? c.newer : c.older, to = o.newer_first ? c.older : c.newer;
-    p.edges.push_back({from, to, measure(from, to), information, 0});
+    sink->Edge(from, to, measure(from, to), information);
   }
-  p.ReindexVertices();
-  Validate(p);
+}
 
-  s.odometry_edges = n - 1;
-  s.loop_closures = static_cast<int>(closures.size());
-  if (!separations.empty()) {
-    const auto [lo, hi] = std::minmax_element(separations.begin(), separations.end());
-    s.min_separation = *lo;
-    s.max_separation = *hi;
-    auto mid = separations.begin() + static_cast<std::ptrdiff_t>(separations.size() / 2);
-    std::nth_element(separations.begin(), mid, separations.end());
-    s.median_separation = *mid;
+// Collects the world into a Problem2D (ids are the indices) and the true poses.
+class ProblemSink : public ManhattanSink {
+ public:
+  explicit ProblemSink(ManhattanWorld* world) : world_(world) {}
+  void Begin(int poses, std::int64_t edges) override {
+    world_->problem.poses.reserve(poses);
+    world_->problem.edges.reserve(static_cast<size_t>(edges));
+    world_->true_poses.reserve(poses);
   }
-  s.x_min = s.x_max = world.true_poses[0].x();
-  s.y_min = s.y_max = world.true_poses[0].y();
-  for (const SE2& pose : world.true_poses) {
+  void Pose(int index, const SE2& estimate, const SE2& truth) override {
+    world_->problem.poses.push_back({index, estimate, 0});
+    world_->true_poses.push_back(truth);
+  }
+  void Edge(int from, int to, const SE2& measurement, const Matrix3& information) override {
+    world_->problem.edges.push_back({from, to, measurement, information, 0});
+  }
+
+ private:
+  ManhattanWorld* world_;
+};
+
+class StoreSink : public ManhattanSink {
+ public:
+  explicit StoreSink(SgdConstraintStore* store) : store_(store) {}
+  void Begin(int poses, std::int64_t edges) override { store_->Reserve(poses, edges); }
+  void Pose(int, const SE2& estimate, const SE2&) override { store_->AddPose(estimate); }
+  void Edge(int from, int to, const SE2& measurement, const Matrix3& information) override {
+    store_->AddConstraint(from, to, measurement, information);
+  }
+
+ private:
+  SgdConstraintStore* store_;
+};
+
+}  // namespace
+
+ManhattanStats StreamManhattan(const ManhattanOptions& o, ManhattanSink* sink) {
+  if (std::string why; !o.IsValid(&why)) throw std::invalid_argument("ManhattanOptions: " + why);
+  Random walk_rng = Random::Stream(o.seed, 1), closure_rng = Random::Stream(o.seed, 2),
+         noise_rng = Random::Stream(o.seed, 3), rotation_rng = Random::Stream(o.seed, 4);
+  ManhattanStats s;
+  s.poses = o.poses;
+  const std::vector<Cell> cells = Walk(o, walk_rng, &s);
+  // The search's spatial hash is gone before the sink receives anything.
+  const std::vector<Closure> closures = FindClosures(o, cells, closure_rng, &s);
+  s.odometry_edges = o.poses - 1;
+  s.loop_closures = static_cast<int>(closures.size());
+  s.x_min = s.x_max = TruePose(o, cells[0]).x();
+  s.y_min = s.y_max = TruePose(o, cells[0]).y();
+  for (const Cell& c : cells) {
+    const SE2 pose = TruePose(o, c);
     s.x_min = std::min(s.x_min, pose.x());
     s.x_max = std::max(s.x_max, pose.x());
     s.y_min = std::min(s.y_min, pose.y());
     s.y_max = std::max(s.y_max, pose.y());
   }
-  s.distinct_cells = num_cells;
-  for (size_t d2 = 0; d2 < by_d2.size(); ++d2) {
-    const bool on_grid = std::any_of(offsets.begin(), offsets.end(),
-                                     [&](const Offset& off) { return off.d2 == static_cast<int>(d2); });
-    if (on_grid) s.closures_by_squared_distance.emplace_back(static_cast<int>(d2), by_d2[d2]);
-  }
+  Emit(o, cells, closures, noise_rng, rotation_rng, sink);
+  return s;
+}
+
+ManhattanWorld GenerateManhattan(const ManhattanOptions& o) {
+  ManhattanWorld world;
+  ProblemSink sink(&world);
+  world.stats = StreamManhattan(o, &sink);
+  Problem2D& p = world.problem;
+  p.source = "manhattan seed " + std::to_string(o.seed) + " poses " + std::to_string(o.poses);
+  p.ReindexVertices();
+  Validate(p);
   return world;
+}
+
+SgdConstraintStore GenerateManhattanSgdStore(const ManhattanOptions& o, ManhattanStats* stats) {
+  SgdConstraintStore store;
+  StoreSink sink(&store);
+  ManhattanStats s = StreamManhattan(o, &sink);
+  if (stats) *stats = std::move(s);
+  return store;
 }
 
 }  // namespace loopbench

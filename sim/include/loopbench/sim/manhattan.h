@@ -6,7 +6,8 @@
 // on every relative pose (optionally extra rotation noise, the M3500a/b/c recipe).
 // Parameters and what they reproduce: docs/worlds.md §manhattan; the closure model's formula, edge order,
 // noise and random streams: docs/worlds.md §manhattan: generator details.
-// Deterministic: same options, same bytes. O(N): a million poses take about 3 s and 0.5 GB.
+// Deterministic: same options, same bytes. O(N): a million poses take about 3 s, and 0.5 GB as a Problem2D
+// (GenerateManhattan) or about 90 MB streamed into SGD's store (GenerateManhattanSgdStore).
 
 #include <cstdint>
 #include <nlohmann/json_fwd.hpp>
@@ -15,6 +16,7 @@
 #include <vector>
 
 #include "loopbench/model/problem2d.h"
+#include "loopbench/sgd/constraint_store.h"
 
 namespace loopbench {
 
@@ -70,8 +72,31 @@ struct ManhattanWorld {
   ManhattanStats stats;
 };
 
-// Throws std::invalid_argument when !options.IsValid().
+// Receives a world as StreamManhattan generates it: Begin once with the counts, then Pose(0) and, for
+// k = 1 .. N-1, Pose(k) followed by the odometry edge k-1 -> k, then the loop closures in order (so an
+// edge never names a pose not yet given). Indices are
+// pose indices (= ids); `estimate` is dead reckoning.
+class ManhattanSink {
+ public:
+  virtual ~ManhattanSink() = default;
+  virtual void Begin(int poses, std::int64_t edges) = 0;
+  virtual void Pose(int index, const SE2& estimate, const SE2& truth) = 0;
+  virtual void Edge(int from, int to, const SE2& measurement, const Matrix3& information) = 0;
+};
+
+// The generator: the world into `sink`, without keeping it (the walk and the closures, 12 bytes a pose and
+// 8 a closure, are all it holds while the sink fills; the closure search's hash is freed before). Throws
+// std::invalid_argument when !options.IsValid().
+ManhattanStats StreamManhattan(const ManhattanOptions& options, ManhattanSink* sink);
+
+// StreamManhattan into a Problem2D and the true poses. Throws std::invalid_argument when !options.IsValid().
 ManhattanWorld GenerateManhattan(const ManhattanOptions& options);
+
+// StreamManhattan straight into SGD's store (sgd/constraint_store.h), for worlds too large to hold as a
+// Problem2D: the same poses and constraints, bit for bit, as SgdConstraintStore::FromProblem of
+// GenerateManhattan's problem.
+SgdConstraintStore GenerateManhattanSgdStore(const ManhattanOptions& options,
+                                             ManhattanStats* stats = nullptr);
 
 // The statistics of the public M3500 (manhattanOlson3500.g2o and its true path) as quoted in
 // docs/sgd.md §2.1, plus the intersection choices counted on its true path; for reports that put a
