@@ -180,6 +180,10 @@ target_link_libraries(treemap_building_laps_test PRIVATE loopbench::treemap_buil
 add_test(NAME Charts.Python COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/charts_test.py)
 set_tests_properties(Charts.Python PROPERTIES SKIP_RETURN_CODE 77 LABELS "integration;slow")
 
+# experiments/olson2007: the batch-every-k method against Ceres, and Run on a generated world (a second).
+loopbench_test(olson2007_test)
+target_link_libraries(olson2007_test PRIVATE loopbench::olson2007)
+
 # million_loop's JSON layout on one story (a few seconds), and its quick mode against Ceres (about a minute
 # in Release; skipped under the sanitizers, where it takes several minutes and parses nothing).
 loopbench_test(million_loop_json_test)

@@ -2,17 +2,42 @@
 
 #include <CLI/CLI.hpp>
 #include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "loopbench/model/input_error.h"
 #include "olson2007.h"
+
+namespace {
+
+// "none" (empty) or comma-separated integers.
+bool ParseList(const std::string& text, std::vector<int>* out) {
+  out->clear();
+  if (text == "none") return true;
+  std::istringstream in(text);
+  for (std::string item; std::getline(in, item, ',');) {
+    size_t used = 0;
+    try {
+      out->push_back(std::stoi(item, &used));
+    } catch (const std::exception&) {
+      return false;
+    }
+    if (used != item.size()) return false;
+  }
+  return !out->empty() && text.back() != ',';
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   namespace ex = loopbench::olson2007;
   ex::Options o;
   for (int i = 0; i < argc; ++i) o.command_line.append(i ? " " : "").append(argv[i]);
   CLI::App app{
-      "Olson 2007 (online SGD): chi2 of the incremental estimate against the prefix optimum at every\n"
-      "--every-th pose, and step times beside treemap's. Writes JSON and summary.md under --out."};
+      "Olson 2007 (online SGD) beside a batch gn solve every k poses: chi2 of each online estimate against\n"
+      "the prefix optimum at every --every-th pose, and step times beside treemap's. Writes JSON and\n"
+      "summary.md under --out."};
   app.add_option("--file", o.file, "Pose graph fed in pose order (skipped cleanly when absent)")
       ->capture_default_str();
   app.add_option("--every", o.every, "Compare at every N-th pose (and the last)")->capture_default_str();
@@ -24,13 +49,25 @@ int main(int argc, char** argv) {
   app.add_option("--decay", o.sgd.decay, "Per-constraint decay of the refresh step")->capture_default_str();
   app.add_option("--volatile-sigmas", o.sgd.volatile_sigmas, "Volatility threshold (sigmas)")
       ->capture_default_str();
-  app.add_option("--timing-runs", o.timing_runs, "Interleaved timing runs per engine (0: no treemap)")
+  std::string batch_every;
+  for (int k : o.batch_every) batch_every.append(batch_every.empty() ? "" : ",").append(std::to_string(k));
+  app.add_option("--batch-every", batch_every,
+                 "k of each batch method: gn on the data so far after every k-th pose, dead reckoning "
+                 "between (comma-separated; none: no batch method)")
+      ->capture_default_str();
+  app.add_option("--timing-runs", o.timing_runs,
+                 "Interleaved runs per method (checkpoints from the first; 0: one run, no treemap)")
       ->capture_default_str();
   app.add_option("--out", o.out_dir, "Output directory")->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (!ParseList(batch_every, &o.batch_every)) {
+    std::cerr << "olson2007: --batch-every: expected comma-separated integers or none, got '" << batch_every
+              << "'\n";
+    return 2;
   }
   if (std::string why; !o.IsValid(&why)) {
     std::cerr << "olson2007: " << why << "\n";
