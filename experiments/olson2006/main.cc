@@ -27,6 +27,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--scale-iterations", o.scale_iterations, "SGD passes for the scale run")
       ->capture_default_str();
+  app.add_option("--parts", o.parts,
+                 "Parts to run, comma-separated: compare (1), poor (2), scale (3, needs --scale-poses); "
+                 "summary.md is written only with compare and poor")
+      ->delimiter(',')
+      ->capture_default_str();
   app.add_option("--out", o.out_dir, "Output directory")->capture_default_str();
   app.add_flag("!--no-generated", o.generated, "Files only: no generated world (needs --tag)");
   app.add_option("--tag", o.tag, "Names summary_<tag>.md and poor_initial_<tag>.json");

@@ -26,6 +26,7 @@
 #include "loopbench/report/provenance.h"
 #include "loopbench/sgd/olson.h"
 #include "loopbench/sim/manhattan.h"
+#include "scale.h"
 
 namespace loopbench::olson2006 {
 namespace {
@@ -206,32 +207,8 @@ Input FromFile(const std::string& path) {
           path};
 }
 
-// Part (3): the seed's scale claim (1 M poses, 2 M constraints, 176 MB): generate, then time SGD passes.
-json Scale(const Options& o) {
-  const double rss_before = experiments::PeakRssMegabytes();
-  ManhattanOptions m;
-  m.poses = o.scale_poses;
-  m.seed = o.seed;
-  const auto start = std::chrono::steady_clock::now();
-  ManhattanWorld world = GenerateManhattan(m);
-  const double generate_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const double rss_world = experiments::PeakRssMegabytes();
-  SgdOptions sgd;
-  sgd.stopping.max_iterations = o.scale_iterations;
-  const IterativeSummary s = SolveSgd(sgd, &world.problem);
-  return {{"poses", world.problem.poses.size()},
-          {"constraints", world.problem.edges.size()},
-          {"generate_seconds", generate_seconds},
-          {"sgd_iterations", s.iterations},
-          {"sgd_seconds_per_iteration", s.seconds / std::max(1, s.iterations)},
-          {"sgd_trace", ThinTrace(ToJson(s)["trace"])},
-          {"peak_rss_mb_before", rss_before},
-          {"peak_rss_mb_after_generation", rss_world},
-          {"peak_rss_mb_after_sgd", experiments::PeakRssMegabytes()},
-          {"note",
-           "peak RSS of the whole process: Problem2D world (with the edges' full 3x3 information and line "
-           "numbers) plus the SGD state; the seed's 176 MB is for the SGD state alone"}};
+bool HasPart(const Options& o, const std::string& part) {
+  return std::find(o.parts.begin(), o.parts.end(), part) != o.parts.end();
 }
 
 }  // namespace
@@ -257,6 +234,11 @@ bool Options::IsValid(std::string* error) const {
   for (int n : state_space_sizes)
     if (n < 2 || n > 10000000) return fail("state-space sizes must be in [2, 10^7]");
   if (!generated && tag.empty()) return fail("a run without the generated world needs a tag");
+  if (parts.empty()) return fail("parts must name at least one of compare, poor, scale");
+  for (const std::string& part : parts)
+    if (part != "compare" && part != "poor" && part != "scale") return fail("parts are compare, poor, scale");
+  if (parts == std::vector<std::string>{"scale"} && scale_poses == 0)
+    return fail("--parts scale needs --scale-poses");
   return true;
 }
 
@@ -274,6 +256,7 @@ json ToJson(const Options& o) {
           {"ceres_max_iterations", o.ceres_max_iterations},
           {"scale_poses", o.scale_poses},
           {"scale_iterations", o.scale_iterations},
+          {"parts", o.parts},
           {"out_dir", o.out_dir},
           {"frames_dir", o.frames_dir},
           {"frames_every", o.frames_every},
@@ -286,10 +269,10 @@ json ToJson(const Options& o) {
           {"state_space_scaling_iterations", o.state_space_scaling_iterations}};
 }
 
-std::string Run(const Options& o) {
-  const std::filesystem::path dir = experiments::OutputDirectory(o.out_dir);
-  std::ostringstream md;
-  md.precision(6);
+namespace {
+
+// Part (1): every engine from dead reckoning on the generated world and the files.
+void ComparePart(const Options& o, const std::filesystem::path& dir, std::ostringstream& md) {
   md << "| input | chi2* | engine | time to 10x | time to 2x | time to 1.1x | final chi2 (iterations, s) |\n"
      << "|---|---|---|---|---|---|---|\n";
   std::vector<Input> inputs;
@@ -338,6 +321,11 @@ std::string Run(const Options& o) {
   }
 
   md << ratios.str();
+}
+
+// Part (2): poor initial estimates.
+void PoorPart(const Options& o, const std::filesystem::path& dir, const std::string& suffix,
+              std::ostringstream& md) {
   json poor = json::array();
   md << "\n| input | chi2* | Ceres from dead reckoning | SGD | SGD then Ceres |\n|---|---|---|---|---|\n";
   std::vector<Input> poor_inputs;
@@ -354,21 +342,25 @@ std::string Run(const Options& o) {
     poor.push_back(r);
   }
   // Each run's provenance names its input; the file's own block names the run as a whole.
-  const std::string suffix = o.tag.empty() ? "" : "_" + o.tag;
   experiments::WriteJson(dir / ("poor_initial" + suffix + ".json"),
                          {{"runs", poor},
                           {"options", ToJson(o)},
                           {"provenance", CollectProvenance({"", o.seed, o.command_line})}});
-  if (o.scale_poses > 0) {
-    json scale = Scale(o);
-    md << "\nScale: " << scale["poses"].get<int>() << " poses, " << scale["constraints"].get<int>()
-       << " constraints: SGD " << scale["sgd_seconds_per_iteration"].get<double>()
-       << " s per iteration, peak RSS " << scale["peak_rss_mb_after_sgd"].get<double>() << " MB\n";
-    scale["options"] = ToJson(o);
-    scale["provenance"] = CollectProvenance({"", o.seed, o.command_line});
-    experiments::WriteJson(dir / "scale.json", scale);
-  }
-  std::ofstream(dir / ("summary" + suffix + ".md")) << md.str();
+}
+
+}  // namespace
+
+std::string Run(const Options& o) {
+  const std::filesystem::path dir = experiments::OutputDirectory(o.out_dir);
+  std::ostringstream md;
+  md.precision(6);
+  const std::string suffix = o.tag.empty() ? "" : "_" + o.tag;
+  if (HasPart(o, "compare")) ComparePart(o, dir, md);
+  if (HasPart(o, "poor")) PoorPart(o, dir, suffix, md);
+  if (HasPart(o, "scale") && o.scale_poses > 0) ScalePart(o, dir, md);
+  // The summary holds parts (1) and (2): a run of fewer parts leaves the full run's summary as it is.
+  if (HasPart(o, "compare") && HasPart(o, "poor"))
+    std::ofstream(dir / ("summary" + suffix + ".md")) << md.str();
   return md.str();
 }
 

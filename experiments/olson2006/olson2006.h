@@ -29,6 +29,9 @@ struct Options {
   int ceres_max_iterations = 200;       // Ceres from dead reckoning, and the polish
   int scale_poses = 0;                  // part (3), 0 to skip: SGD on a Manhattan world this large
   int scale_iterations = 3;             // part (3): SGD passes, for seconds per iteration
+  // Which parts run: "compare" (1), "poor" (2), "scale" (3, with scale_poses). Each writes only its own
+  // files; summary.md only when (1) and (2) both run.
+  std::vector<std::string> parts = {"compare", "poor", "scale"};
   std::string out_dir = "results/olson2006";
   // Video frames of SGD on the generated world (ground truth drawn under it), or "" for none: see
   // plots/frames.h. Drawing costs wall time but not the engines' reported time.
@@ -54,9 +57,9 @@ struct Options {
 
 nlohmann::json ToJson(const Options& options);
 
-// Runs both parts and writes out_dir/comparison_<name>.json, out_dir/poor_initial.json and
-// out_dir/summary.md (and out_dir/scale.json with scale_poses); returns the summary table (Markdown) for
-// stdout.
+// Runs the selected parts and writes out_dir/comparison_<name>.json (1), out_dir/poor_initial.json (2),
+// out_dir/scale.json (3, with scale_poses) and out_dir/summary.md (with both (1) and (2)); returns the
+// summary tables (Markdown) for stdout.
 std::string Run(const Options& options);
 
 // The state-space study: out_dir/state_space_<input>.json, state_space_scaling.json and
