@@ -1,5 +1,5 @@
 // Map quality against the optimum: the aligned RMS and the excess chi2 per estimated scalar; the complexity
-// sweep's quality table (experiments/complexity/quality.h) on a small generated world.
+// sweep's quality table (loopbench/experiments/map_quality.h) on a small generated world.
 
 #include "loopbench/model/quality.h"
 
@@ -9,8 +9,8 @@
 #include <nlohmann/json.hpp>
 
 #include "loopbench/ceres/ground_truth.h"
+#include "loopbench/experiments/map_quality.h"
 #include "loopbench/model/chi2.h"
-#include "quality.h"
 #include "test_problems.h"
 #include "worlds.h"
 
@@ -76,9 +76,9 @@ TEST(ComplexityQualityTable, IsZeroAtTheOptimumAndPositiveForAPerturbedMap) {
   std::vector<Vector2> best, bent;
   for (const PointVertex& v : optimum.points) best.push_back(v.estimate);
   for (size_t j = 0; j < best.size(); ++j) bent.push_back(best[j] + Vector2(j % 2 ? 0.05 : -0.05, 0.0));
-  const std::vector<complexity::QualityCandidate> candidates = {
+  const std::vector<experiments::QualityCandidate> candidates = {
       {"optimum", best, &optimum}, {"bent", bent, nullptr}, {"holed", {Vector2(NAN, 0.0)}, nullptr}};
-  const nlohmann::json table = complexity::QualityTable(problem, &truth, candidates, {});
+  const nlohmann::json table = experiments::QualityTable(problem, &truth, candidates, {});
   const double chi2_star = table["optimum"]["chi2_star"];
   EXPECT_NEAR(chi2_star, Chi2(optimum), 1e-9 * chi2_star);
   EXPECT_TRUE(table["optimum"]["converged"]);

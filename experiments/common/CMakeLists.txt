@@ -1,6 +1,7 @@
 # loopbench::experiments_common: code the experiments and the loopbench command share that may know the
 # engines (plots/ must not): e.g. treemap's growing map as a plots MapSnapshot.
 add_library(loopbench_experiments_common STATIC
+  src/map_quality.cc
   src/map_snapshot.cc
   src/run_support.cc
 )

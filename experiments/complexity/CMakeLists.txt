@@ -1,1 +1,1 @@
-loopbench_experiment(complexity SOURCES complexity.cc engines.cc worlds.cc summary.cc quality.cc)
+loopbench_experiment(complexity SOURCES complexity.cc engines.cc worlds.cc summary.cc)

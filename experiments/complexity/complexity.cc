@@ -92,7 +92,8 @@ json WithinRun(const json& worlds, const std::string& engine, const std::string&
   return nullptr;
 }
 
-// The quality column on one world (quality.h): every complete map against the optimum.
+// The quality column on one world (loopbench/experiments/map_quality.h): every complete map against the
+// optimum.
 json WorldQuality(const WorldSpec& spec, int n, const Options& o, const EngineResult& treemap,
                   const EngineResult& ekf, const EngineResult& cekf, const EngineResult& ceres) {
   if (!o.run_quality) return {{"skipped", "--no-quality"}};
@@ -103,13 +104,15 @@ json WorldQuality(const WorldSpec& spec, int n, const Options& o, const EngineRe
   const Problem2D truth = BuildTruth(spec, problem);
   std::vector<Vector2> dead_reckoning;
   for (const PointVertex& v : problem.points) dead_reckoning.push_back(v.estimate);
-  std::vector<QualityCandidate> c;
+  std::vector<experiments::QualityCandidate> c;
   if (ceres.solution) c.push_back({"ml", ceres.landmarks, ceres.solution.get()});
   if (ekf.complete) c.push_back({"ekf", ekf.landmarks});
   if (cekf.complete) c.push_back({"cekf", cekf.landmarks});
   if (treemap.complete) c.push_back({"treemap", treemap.landmarks});
   c.push_back({"dead_reckoning", dead_reckoning, &problem});
-  return QualityTable(problem, &truth, c, o.quality);
+  experiments::QualityOptions q = o.quality;
+  q.progress = "complexity";
+  return experiments::QualityTable(problem, &truth, c, q);
 }
 
 }  // namespace

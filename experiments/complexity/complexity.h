@@ -10,8 +10,8 @@
 //            with exponent 1.5 exceeds ceres_max_seconds;
 // then log-log least-squares fits y = a n^b (exponent b, R^2) of each series against n, and a table beside
 // the seed's theoretical complexities; and on the worlds a batch solve can take, each engine's map against
-// the ML optimum of the same data (quality.h). Writes out_dir/complexity.json (with provenance) and
-// out_dir/summary.md; returns summary.md's text.
+// the ML optimum of the same data (loopbench/experiments/map_quality.h). Writes out_dir/complexity.json
+// (with provenance) and out_dir/summary.md; returns summary.md's text.
 
 #include <cstdint>
 #include <nlohmann/json_fwd.hpp>
@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "engines.h"
-#include "quality.h"
+#include "loopbench/experiments/map_quality.h"
 
 namespace loopbench::complexity {
 
@@ -39,9 +39,9 @@ struct Options {
   bool run_ceres = true;
   double ceres_max_seconds = 60;  // predicted from the previous world; skipped beyond
   int ceres_max_iterations = 500;
-  // The quality column (quality.h): each engine's map against the ML optimum, on worlds a batch solve can
+  // The quality column (map_quality.h): each engine's map against the ML optimum, on worlds a batch solve can
   // take.
-  QualityOptions quality;
+  experiments::QualityOptions quality;
   bool run_quality = true;
   bool quick = false;  // echoed; --quick sets the worlds and budgets below
   std::string command_line;

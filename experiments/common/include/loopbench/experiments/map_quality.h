@@ -1,8 +1,9 @@
 #pragma once
 
-// The quality column of the seed's table: each engine's map against the ML optimum of the same data.
-// The EKF and the CEKF keep only the current pose, and treemap (as the sweep runs it) marginalises the old
-// ones, so every engine is judged on its landmarks L: chi2_L(L) = min over every pose of chi2(poses, L), a
+// Each engine's map against the ML optimum of the same data (the complexity sweep's quality column, the
+// building's and the million loop's quality blocks). The EKF and the CEKF keep only the current pose, and
+// treemap with marginalisation keeps stale estimates of the poses it dropped, so every engine is judged on
+// its landmarks L: chi2_L(L) = min over every pose of chi2(poses, L), a
 // Ceres solve with the landmarks held fixed and every pose free (pose 0 too: a rigid motion of the whole map
 // costs nothing). chi2_L(L*) = chi2*, and Delta chi2_L = chi2_L - chi2* >= 0 counts against
 // dof_L = 2 n - 3 (landmark scalars less the rigid motion). Estimates with poses (dead reckoning, Ceres)
@@ -17,12 +18,13 @@
 #include "loopbench/model/problem2d.h"
 #include "loopbench/model/quality.h"
 
-namespace loopbench::complexity {
+namespace loopbench::experiments {
 
 struct QualityOptions {
-  int max_landmarks = 12000;     // larger worlds get no batch solve (million:1x4 has 10,416)
-  int max_iterations = 2000;     // the optimum's Levenberg-Marquardt iterations
-  int profile_iterations = 500;  // each poses-given-landmarks solve's
+  int max_landmarks = 12000;         // callers give larger worlds no batch solve (million:1x4 has 10,416)
+  int max_iterations = 2000;         // the optimum's Levenberg-Marquardt iterations
+  int profile_iterations = 500;      // each poses-given-landmarks solve's
+  std::string progress = "quality";  // the tag of the progress lines (run_support.h Progress)
 };
 
 struct QualityCandidate {
@@ -43,7 +45,9 @@ MapQuality LandmarkQuality(const Problem2D& profiled, const Problem2D& optimum, 
 // `problem`: the world as a batch problem (BuildProblem), `truth` optional. Returns
 // {"optimum": {chi2_star, start, iterations, converged, ...},
 //  "rows": [{"engine", "landmarks_only": MapQuality, "full": MapQuality or null}, ...]}.
+// With `optimum`, the optimum's estimate is also stored there (unchanged when there is none).
 nlohmann::json QualityTable(const Problem2D& problem, const Problem2D* truth,
-                            const std::vector<QualityCandidate>& candidates, const QualityOptions& options);
+                            const std::vector<QualityCandidate>& candidates, const QualityOptions& options,
+                            Problem2D* optimum = nullptr);
 
-}  // namespace loopbench::complexity
+}  // namespace loopbench::experiments

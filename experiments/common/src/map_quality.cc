@@ -1,4 +1,4 @@
-#include "quality.h"
+#include "loopbench/experiments/map_quality.h"
 
 #include <cmath>
 #include <limits>
@@ -8,7 +8,7 @@
 #include "loopbench/experiments/run_support.h"
 #include "loopbench/model/chi2.h"
 
-namespace loopbench::complexity {
+namespace loopbench::experiments {
 namespace {
 
 using nlohmann::json;
@@ -94,7 +94,8 @@ MapQuality LandmarkQuality(const Problem2D& profiled, const Problem2D& optimum, 
 }
 
 json QualityTable(const Problem2D& problem, const Problem2D* truth,
-                  const std::vector<QualityCandidate>& candidates, const QualityOptions& o) {
+                  const std::vector<QualityCandidate>& candidates, const QualityOptions& o,
+                  Problem2D* optimum_out) {
   // Each candidate's landmarks with the poses that fit them best; the lowest estimate is the start.
   struct Row {
     const QualityCandidate* c;
@@ -116,7 +117,7 @@ json QualityTable(const Problem2D& problem, const Problem2D* truth,
       skipped.push_back({{"engine", c.engine}, {"skipped", "incomplete map"}});
       continue;
     }
-    experiments::Progress("complexity", problem.source + " quality: " + c.engine + "'s poses given its map");
+    Progress(o.progress, problem.source + " quality: " + c.engine + "'s poses given its map");
     rows.push_back({&c, {}, {}});
     rows.back().profiled = ProfilePoses(problem, c.landmarks, o.profile_iterations, &rows.back().run);
   }
@@ -126,7 +127,7 @@ json QualityTable(const Problem2D& problem, const Problem2D* truth,
   }
   if (!start) return {{"skipped", "no complete map to start the optimum from"}, {"rows", skipped}};
 
-  experiments::Progress("complexity", problem.source + " quality: the optimum from " + start_name);
+  Progress(o.progress, problem.source + " quality: the optimum from " + start_name);
   Problem2D optimum = *start;
   GroundTruthOptions g;
   g.max_iterations = o.max_iterations;
@@ -155,7 +156,8 @@ json QualityTable(const Problem2D& problem, const Problem2D* truth,
   }
   for (const json& s2 : skipped) table.push_back(s2);
   out["rows"] = table;
+  if (optimum_out) *optimum_out = std::move(optimum);
   return out;
 }
 
-}  // namespace loopbench::complexity
+}  // namespace loopbench::experiments
