@@ -15,6 +15,7 @@ set(LOOPBENCH_LABELS_frames_test "*Cli.*" integration)
 set(LOOPBENCH_LABELS_treemap_frames_test "*Cli.*" integration)
 set(LOOPBENCH_LABELS_million_world_test "MillionWorld.Cli*" integration)
 set(LOOPBENCH_LABELS_treemap_building_laps_test "*" integration)
+set(LOOPBENCH_LABELS_treemap_building_quality_test "*" integration)
 set(LOOPBENCH_LABELS_million_loop_json_test "MillionLoop.QuickMatchesCeres" integration+slow "*" integration)
 set(LOOPBENCH_LABELS_optima_test "*" integration)
 set(LOOPBENCH_LABELS_video_test "*" integration)
@@ -175,6 +176,9 @@ set_tests_properties(Plots.IncludesNoEngineHeader PROPERTIES WORKING_DIRECTORY $
 # treemap_building --laps: the repeated tour and its per-lap worst-case cost.
 loopbench_test(treemap_building_laps_test)
 target_link_libraries(treemap_building_laps_test PRIVATE loopbench::treemap_building)
+# treemap_building's map quality: every map against the converged optimum, beside dead reckoning's.
+loopbench_test(treemap_building_quality_test)
+target_link_libraries(treemap_building_quality_test PRIVATE loopbench::treemap_building)
 
 # The chart scripts (plots/charts), with Debian's python3 and python3-matplotlib; skipped without matplotlib.
 add_test(NAME Charts.Python COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/charts_test.py)

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <unordered_map>
+#include <utility>
 
 #include "loopbench/ceres/ground_truth.h"
 #include "loopbench/ceres/linear_solve.h"
@@ -358,11 +359,15 @@ json MemoryGrowthJson(const std::vector<Slam2DStepRecord>& trace, const std::vec
           {"fit_by_steps", {{"a_bytes", by_step.a}, {"b_bytes_per_step", by_step.b}, {"r2", by_step.r2}}}};
 }
 
-double Chi2At(Problem2D problem, const std::vector<SE2>& poses, const std::vector<Vector2>& landmarks) {
+Problem2D AtEstimates(Problem2D problem, const std::vector<SE2>& poses, const std::vector<Vector2>& landmarks) {
   for (size_t i = 0; i < poses.size(); ++i)
     problem.poses[i].estimate = SE2(poses[i].translation(), NormalizeAngle(poses[i].theta()));
   for (size_t j = 0; j < landmarks.size(); ++j) problem.points[j].estimate = landmarks[j];
-  return Chi2(problem);
+  return problem;
+}
+
+double Chi2At(Problem2D problem, const std::vector<SE2>& poses, const std::vector<Vector2>& landmarks) {
+  return Chi2(AtEstimates(std::move(problem), poses, landmarks));
 }
 
 // The treemap's estimate against Ceres on exactly the driver's current leaves (docs/treemap.md §5).

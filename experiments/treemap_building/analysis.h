@@ -81,7 +81,9 @@ nlohmann::json MemoryGrowthJson(const std::vector<Slam2DStepRecord>& trace,
 
 // The backend's statistics as JSON.
 
-// chi2 of the problem at these estimates (theta wrapped).
+// The problem at these estimates (theta wrapped), and its chi2.
+Problem2D AtEstimates(Problem2D problem, const std::vector<SE2>& poses,
+                      const std::vector<Vector2>& landmarks);
 double Chi2At(Problem2D problem, const std::vector<SE2>& poses, const std::vector<Vector2>& landmarks);
 
 // The driver's current estimate (Treemap::Estimate) against Ceres on exactly the driver's current leaves

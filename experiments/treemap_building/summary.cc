@@ -19,6 +19,38 @@ std::string Number(const json& v, const char* format) {
   return text;
 }
 
+// The quality block (building.json "quality"): one row per map, both measures.
+void QualitySection(const json& quality, std::ostringstream& md) {
+  if (!quality.contains("optimum")) return;
+  const json& opt = quality["optimum"];
+  md << "\n## Map quality against the converged optimum\n\n"
+     << "χ²* = " << Number(opt["chi2_star"], "%.4f") << " (Ceres to convergence from "
+     << opt["start"].get<std::string>() << ", converged: " << Number(opt["converged"], "") << "). "
+     << "Δχ² = χ² − χ²* against dof, the estimated scalars (a sample from the posterior sits about dof "
+        "above χ²*). Landmarks: every pose refitted to the map's landmarks, dof_L = 2 n − 3, landmark RMS "
+        "after a rigid alignment. Every pose: the map as estimated (maps that keep every pose), pose and "
+        "landmark positions.\n\n"
+     << "| map | Δχ², landmarks | Δχ²/dof_L | RMS to optimum (m) | RMS to truth (m) | Δχ², every pose | "
+        "Δχ²/dof | RMS to optimum (m) | RMS to truth (m) |\n"
+     << "|---|---|---|---|---|---|---|---|---|\n";
+  for (const json& row : quality["rows"]) {
+    if (!row.contains("landmarks_only")) continue;
+    md << "| " << row["engine"].get<std::string>();
+    for (const char* measure : {"landmarks_only", "full"}) {
+      const json& q = row[measure];
+      const auto at = [&](const char* key) { return q.is_null() ? json(nullptr) : q[key]; };
+      md << " | " << Number(at("delta_chi2"), "%.4g") << " | " << Number(at("delta_chi2_per_dof"), "%.3g")
+         << " | " << Number(at("rms_to_optimum_m"), "%.3g") << " | " << Number(at("rms_to_truth_m"), "%.3g");
+    }
+    md << " |\n";
+  }
+  for (const json& row : quality["rows"]) {
+    if (row.value("engine", "") != "dead_reckoning" || !row["full"].is_object()) continue;
+    md << "\ndof_L = " << row["landmarks_only"]["dof"].get<int>()
+       << ", dof = " << row["full"]["dof"].get<int>() << ".\n";
+  }
+}
+
 }  // namespace
 
 std::string SummaryMarkdown(const json& building, const std::vector<json>& variants) {
@@ -110,7 +142,8 @@ std::string SummaryMarkdown(const json& building, const std::vector<json>& varia
       json value = experiments::JsonAt(v, row.pointer);
       if (value.is_number() && row.scale != 1) value = value.get<double>() * row.scale;
       std::string cell = Number(value, row.format);
-      if (row.contrast != nullptr) cell += " (" + Number(experiments::JsonAt(v, row.contrast), row.format) + ")";
+      if (row.contrast != nullptr)
+        cell += " (" + Number(experiments::JsonAt(v, row.contrast), row.format) + ")";
       md << " " << cell << " |";
     }
     md << "\n";
@@ -134,8 +167,9 @@ std::string SummaryMarkdown(const json& building, const std::vector<json>& varia
          << l["height_max"].get<int>() << " |\n";
     }
     const json& after = experiments::JsonAt(v, "/worst_case_cost_by_lap/after_first_lap");
-    md << "\nLaps 2 on: last lap's median / second's " << Number(after["median_ratio_last_lap_over_second"], "%.2f")
-       << " (ln ratio " << Number(after["log_ratio_for_reference"], "%.2f") << ", steps ratio "
+    md << "\nLaps 2 on: last lap's median / second's "
+       << Number(after["median_ratio_last_lap_over_second"], "%.2f") << " (ln ratio "
+       << Number(after["log_ratio_for_reference"], "%.2f") << ", steps ratio "
        << Number(after["steps_ratio"], "%.2f") << ").\n";
   }
   for (const json& v : variants) {
@@ -156,20 +190,25 @@ std::string SummaryMarkdown(const json& building, const std::vector<json>& varia
      << Number(experiments::JsonAt(building, "/ceres_optimum_vs_ground_truth/landmarks/rms_m"), "%.5f")
      << " m, RMS pose position "
      << Number(experiments::JsonAt(building, "/ceres_optimum_vs_ground_truth/pose_positions/rms_m"), "%.5f")
-     << " m. Dead reckoning: " << Number(experiments::JsonAt(building, "/input_vs_ground_truth/landmarks/rms_m"), "%.3f")
-     << " m / " << Number(experiments::JsonAt(building, "/input_vs_ground_truth/pose_positions/rms_m"), "%.3f") << " m.\n";
+     << " m. Dead reckoning: "
+     << Number(experiments::JsonAt(building, "/input_vs_ground_truth/landmarks/rms_m"), "%.3f") << " m / "
+     << Number(experiments::JsonAt(building, "/input_vs_ground_truth/pose_positions/rms_m"), "%.3f")
+     << " m.\n";
   const auto find = [&](const char* name) -> const json& {
     static const json null;
     for (const json& v : variants)
       if (v["variant"] == name) return v;
     return null;
   };
-  if (const json& loss = experiments::JsonAt(find("sparsified"), "/accuracy/loss_vs_default"); !loss.is_null()) {
+  if (const json& loss = experiments::JsonAt(find("sparsified"), "/accuracy/loss_vs_default");
+      !loss.is_null()) {
     md << "\nSparsification's loss against the default map: RMS landmark difference "
        << Number(experiments::JsonAt(loss, "/landmarks_vs_default/rms_m"), "%.5f") << " m (max "
-       << Number(experiments::JsonAt(loss, "/landmarks_vs_default/max_m"), "%.5f") << " m); chi2 given the landmarks +"
+       << Number(experiments::JsonAt(loss, "/landmarks_vs_default/max_m"), "%.5f")
+       << " m); chi2 given the landmarks +"
        << Number(experiments::JsonAt(loss, "/chi2_given_landmarks_increase"), "%.3f") << " ("
-       << Number(experiments::JsonAt(loss, "/chi2_given_landmarks_relative_increase"), "%.2e") << " relative).\n";
+       << Number(experiments::JsonAt(loss, "/chi2_given_landmarks_relative_increase"), "%.2e")
+       << " relative).\n";
   }
   const json& passes = experiments::JsonAt(find("exact"), "/accuracy/after_relinearization_passes");
   if (passes.is_array()) {
@@ -181,6 +220,7 @@ std::string SummaryMarkdown(const json& building, const std::vector<json>& varia
     }
     md << "\n";
   }
+  QualitySection(experiments::JsonAt(building, "/quality"), md);
   return md.str();
 }
 

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "analysis.h"
+#include "building_quality.h"
 #include "loopbench/ceres/ground_truth.h"
 #include "loopbench/experiments/run_support.h"
 #include "loopbench/io/format.h"
@@ -228,6 +229,13 @@ std::string Run(const Options& o) {
     sp->record["accuracy"]["loss_vs_default"] = loss;
   }
 
+  // Every map against the converged optimum, in the posterior's metric (building_quality.h).
+  if (o.nonlinear_optimum) {
+    experiments::Progress("treemap_building", "the maps against the converged optimum");
+    building["quality"] = QualityBlock(in, ref, &results);
+  } else {
+    building["quality"] = {{"skipped", "--no-optimum"}};
+  }
   building["options"] = ToJson(o);
   building["provenance"] = provenance;
   experiments::WriteJson(dir / "building.json", building);

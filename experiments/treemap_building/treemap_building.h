@@ -8,7 +8,9 @@
 // For each: the per-step series (time and its split, tree height, largest node, modelled worst-case cost,
 // leaves, memory), totals (median and slowest step, full estimate), the tree's k, memory, and accuracy:
 // against a Ceres solve of the driver's final leaves (the same linearisation: must agree to 1e-6 m without
-// sparsification), against Ceres' nonlinear optimum of the same data, and against the ground truth.
+// sparsification), against Ceres' nonlinear optimum of the same data, and against the ground truth; and
+// every map's quality (building_quality.h): its excess chi2 over the converged optimum per estimated scalar
+// and its rigidly aligned RMS, beside dead reckoning's.
 // The Options struct is the experiment's whole configuration and is echoed into every result JSON.
 
 #include <cstdint>
@@ -27,7 +29,7 @@ struct Options {
   std::string in;                // or a landmark file (g2o), in pose id order...
   std::string truth;  // ...with its ground truth (same vertices, true estimates); optional with --in
   std::string out_dir = "results/treemap_building";
-  int window = 3;                        // relinearised leaves (nrOfNonlinearLeaves)
+  int window = 3;  // relinearised leaves (nrOfNonlinearLeaves)
   // The node factors' precision (TreemapOptions::storage).
   TreemapOptions::Storage storage = TreemapOptions::Storage::kDouble;
   double sparsification_distance = 4.0;  // m of path behind the robot (sparsified variant)
@@ -65,8 +67,8 @@ struct Options {
 nlohmann::json ToJson(const Options& options);
 
 // Runs the chosen variants and writes out_dir/<variant>.json for each (exact, default, sparsified),
-// out_dir/building.json (the world, Ceres' optimum, the cost model) and out_dir/summary.md; returns
-// summary.md's text.
+// out_dir/building.json (the world, Ceres' optimum, the maps' quality, the cost model) and
+// out_dir/summary.md; returns summary.md's text.
 std::string Run(const Options& options);
 
 }  // namespace loopbench::treemap_building

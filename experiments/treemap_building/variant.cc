@@ -260,6 +260,7 @@ VariantResult RunVariant(const VariantSpec& v, const Input& in, const std::vecto
   result.landmarks = Landmarks(*driver, in.problem.points.size());
   std::vector<char> kept(in.problem.poses.size());
   for (size_t i = 0; i < kept.size(); ++i) kept[i] = !driver->PoseDropped(static_cast<int>(i));
+  result.keeps_poses = std::all_of(kept.begin(), kept.end(), [](char k) { return k != 0; });
   accuracy["chi2"] = Chi2At(in.problem, result.poses, result.landmarks);
   accuracy["chi2_note"] = "poses dropped by joins or sparsification count at their estimate when dropped";
   result.chi2_given_landmarks = Chi2GivenLandmarks(in.problem, result.poses, result.landmarks);
@@ -313,6 +314,8 @@ VariantResult RunVariant(const VariantSpec& v, const Input& in, const std::vecto
       if (!in.true_poses.empty())
         row["vs_ground_truth"] = Against(p, l, in.true_poses, in.true_landmarks, {});
       passes.push_back(row);
+      result.relinearized_poses = p;
+      result.relinearized_landmarks = l;
     }
     accuracy["after_relinearization_passes"] = passes;
     accuracy["linear_check_after_passes"] =

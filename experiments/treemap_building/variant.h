@@ -50,9 +50,13 @@ struct Reference {
 
 struct VariantResult {
   nlohmann::json record;
-  std::vector<SE2> poses;  // dropped poses: their estimate when dropped
+  bool keeps_poses = false;  // every pose estimated to the end (no pose dropped)
+  std::vector<SE2> poses;    // dropped poses: their estimate when dropped
   std::vector<Vector2> landmarks;
   double chi2_given_landmarks = -1;
+  // After the exact variant's Gauss-Newton passes (Options::exact_relinearizations); empty otherwise.
+  std::vector<SE2> relinearized_poses;
+  std::vector<Vector2> relinearized_landmarks;
 };
 
 // Progress on stderr, only when it is a terminal and CI is unset.
