@@ -45,6 +45,9 @@ TEST(MillionLoopJson, WritesOneColumnEntryPerBlock) {
   double slowest = 0;
   for (const auto& v : blocks["max_step_cpu_ms"]) slowest = std::max(slowest, v.get<double>());
   EXPECT_LE(slowest, r["totals"]["slowest_step_cpu_ms"].get<double>() + 1e-3);
+  // Without the Ceres check there is no optimum to judge the map against, and the JSON says so.
+  EXPECT_TRUE(r["quality"].contains("skipped"));
+  EXPECT_FALSE(r.contains("ceres_check"));
 }
 
 // The quick mode (what scripts/run.sh runs): treemap on 1 tower x 3 stories against Ceres on the same
@@ -61,6 +64,20 @@ TEST(MillionLoop, QuickMatchesCeres) {
   o.out_dir = ::testing::TempDir() + "/million_loop_quick";
   const million_loop::Result r = million_loop::Run(o);
   EXPECT_TRUE(r.check_passed) << r.summary;
+  // The map's quality against the converged optimum, beside dead reckoning's.
+  const nlohmann::json j = nlohmann::json::parse(std::ifstream(o.out_dir + "/million_loop.json"));
+  const nlohmann::json& q = j["ceres_check"]["quality"];
+  ASSERT_TRUE(q.contains("optimum")) << q.dump();
+  EXPECT_TRUE(q["optimum"]["converged"]);
+  ASSERT_EQ(q["rows"].size(), 2u);
+  const nlohmann::json &treemap = q["rows"][0]["landmarks_only"], &dr = q["rows"][1]["landmarks_only"];
+  EXPECT_EQ(q["rows"][0]["engine"], "treemap");
+  EXPECT_EQ(q["rows"][1]["engine"], "dead_reckoning");
+  EXPECT_GE(treemap["delta_chi2"].get<double>(), -1e-6 * q["optimum"]["chi2_star"].get<double>());
+  EXPECT_GT(dr["delta_chi2"].get<double>(), 10 * treemap["delta_chi2"].get<double>());
+  EXPECT_GT(dr["rms_to_optimum_m"].get<double>(), treemap["rms_to_optimum_m"].get<double>());
+  EXPECT_TRUE(q["rows"][0]["full"].is_null());  // the treemap dropped poses: only its landmarks are judged
+  EXPECT_TRUE(q["rows"][1]["full"].is_object());
 }
 
 }  // namespace

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <sstream>
 
-#include "loopbench/ceres/ground_truth.h"
 #include "loopbench/ceres/linear_solve.h"
+#include "loopbench/experiments/map_quality.h"
 #include "loopbench/model/problem2d_builder.h"
 #include "loopbench/treemap/slam2d_driver.h"
 #include "million_loop.h"
@@ -20,6 +20,7 @@ void WorldRecorder::Add(const MillionStep& step) {
     edges_.push_back({step.pose - 1, step.pose, step.odometry(), step.odometry_information(), 0});
   }
   poses_.push_back(pose);
+  true_poses_.push_back(step.true_pose);
   for (const Observation& obs : step.observations) {
     if (obs.point >= static_cast<int>(points_.size())) points_.resize(obs.point + 1);
     Point& p = points_[static_cast<size_t>(obs.point)];
@@ -42,8 +43,10 @@ Problem2D WorldRecorder::Build() && {
   return std::move(b).Build();
 }
 
-CheckResult CheckAgainstCeres(Slam2DDriver& driver, Problem2D problem, const MillionWorld& world,
+CheckResult CheckAgainstCeres(Slam2DDriver& driver, WorldRecorder&& recorder, const MillionWorld& world,
                               const Options& options) {
+  const std::vector<SE2> true_poses = recorder.true_poses();
+  Problem2D problem = std::move(recorder).Build();
   CheckResult result;
   json& j = result.json;
   const VertexId base = static_cast<VertexId>(problem.poses.size());
@@ -68,15 +71,22 @@ CheckResult CheckAgainstCeres(Slam2DDriver& driver, Problem2D problem, const Mil
                              {"ceres_seconds", linear_seconds},
                              {"ceres_converged", linear.converged}};
 
-  std::vector<Vector2> dead_reckoning;
-  for (const PointVertex& p : problem.points) dead_reckoning.push_back(p.estimate);
-  // Nonlinear optimum, started from the treemap's estimates (dropped poses at their last estimate): from
-  // dead reckoning (kilometres of open chain between revisits) Ceres needs far more than 200 iterations.
-  for (PoseVertex& p : problem.poses) p.estimate = driver.PoseEstimate(static_cast<int>(p.id));
-  for (PointVertex& p : problem.points) p.estimate = driver.LandmarkEstimate(static_cast<int>(p.id - base));
-  GroundTruthOptions g;
-  g.initialisations = {Initialisation::kFile};
-  const GroundTruthSummary gt = SolveGroundTruth(g, &problem);
+  // The nonlinear optimum and the map's quality (loopbench/experiments/map_quality.h): Ceres to convergence
+  // from the lower of the treemap's landmarks with every pose refitted to them (the treemap dropped most
+  // poses) and dead reckoning (kilometres of open chain between revisits).
+  std::vector<Vector2> dead_reckoning, landmarks;
+  for (const PointVertex& p : problem.points) {
+    dead_reckoning.push_back(p.estimate);
+    landmarks.push_back(driver.LandmarkEstimate(static_cast<int>(p.id - base)));
+  }
+  Problem2D true_map = problem;
+  for (size_t i = 0; i < true_map.poses.size(); ++i) true_map.poses[i].estimate = true_poses[i];
+  for (PointVertex& p : true_map.points) p.estimate = world.TrueLandmark(static_cast<int>(p.id - base));
+  experiments::QualityOptions q;
+  q.progress = "million_loop";
+  const std::vector<experiments::QualityCandidate> candidates = {
+      {"treemap", landmarks, nullptr}, {"dead_reckoning", dead_reckoning, &problem}};
+  j["quality"] = experiments::QualityTable(problem, &true_map, candidates, q, &problem);
   double sum = 0, worst = 0, sum_truth_tm = 0, sum_truth_ceres = 0, sum_dr = 0;
   for (size_t i = 0; i < problem.points.size(); ++i) {
     const PointVertex& p = problem.points[i];
@@ -91,7 +101,7 @@ CheckResult CheckAgainstCeres(Slam2DDriver& driver, Problem2D problem, const Mil
   }
   const double n = std::max<double>(1.0, static_cast<double>(problem.points.size()));
   const double rms = std::sqrt(sum / n), rms_dr = std::sqrt(sum_dr / n);
-  j["nonlinear_optimum"] = {{"ceres", ToJson(gt)},
+  j["nonlinear_optimum"] = {{"ceres", j["quality"]["optimum"]},
                             {"landmarks", problem.points.size()},
                             {"rms_landmark_difference_m", rms},
                             {"max_landmark_difference_m", worst},
@@ -119,6 +129,22 @@ std::string CheckSummary(const json& c) {
     << n["dead_reckoning_rms_landmark_difference_m"].get<double>() << " m)\n"
     << "  vs truth: treemap " << n["treemap_rms_error_vs_truth_m"].get<double>() << " m RMS, Ceres "
     << n["ceres_rms_error_vs_truth_m"].get<double>() << " m RMS\n";
+  const json& q = c["quality"];
+  if (!q.contains("optimum")) return s.str();
+  s << "\nMap quality against the optimum (chi2* " << q["optimum"]["chi2_star"].get<double>()
+    << "; landmarks: every pose refitted to the map's landmarks, dof_L = 2 n - 3):\n";
+  for (const json& row : q["rows"]) {
+    if (!row.contains("landmarks_only")) continue;
+    const json& lo = row["landmarks_only"];
+    s << "  " << row["engine"].get<std::string>() << ": delta chi2 " << lo["delta_chi2"].get<double>()
+      << ", per dof_L " << lo["delta_chi2_per_dof"].get<double>() << ", aligned landmark RMS to the optimum "
+      << lo["rms_to_optimum_m"].get<double>() << " m, to the truth " << lo["rms_to_truth_m"].get<double>()
+      << " m";
+    if (row["full"].is_object())
+      s << "; every pose: delta chi2 " << row["full"]["delta_chi2"].get<double>() << ", per dof "
+        << row["full"]["delta_chi2_per_dof"].get<double>();
+    s << "\n";
+  }
   return s.str();
 }
 

@@ -1,9 +1,9 @@
 #pragma once
 
 // The quick mode's check against Ceres: the whole (small) world kept as a Problem2D; Ceres on the
-// treemap's own final leaves (the same linearisation) and on the nonlinear problem started from the
-// treemap's estimates (the optimum); dead reckoning's distance to the optimum as the yardstick. See
-// Options::ceres_check.
+// treemap's own final leaves (the same linearisation) and on the nonlinear problem to convergence (the
+// optimum, loopbench/experiments/map_quality.h, which also judges the treemap's map and dead reckoning's
+// against it); dead reckoning's distance to the optimum as the yardstick. See Options::ceres_check.
 
 #include <nlohmann/json.hpp>
 #include <string>
@@ -26,6 +26,7 @@ class WorldRecorder {
  public:
   void Add(const MillionStep& step);
   Problem2D Build() &&;
+  const std::vector<SE2>& true_poses() const { return true_poses_; }  // by pose id
 
  private:
   struct Point {
@@ -33,6 +34,7 @@ class WorldRecorder {
     bool seen = false;
   };
   std::vector<SE2> poses_;
+  std::vector<SE2> true_poses_;
   std::vector<Point> points_;  // by landmark id
   std::vector<PoseEdge> edges_;
   std::vector<Observation> observations_;  // point = landmark id
@@ -43,7 +45,8 @@ struct CheckResult {
   bool passed = false;
 };
 
-CheckResult CheckAgainstCeres(Slam2DDriver& driver, Problem2D problem, const MillionWorld& world,
+// Consumes the recorder (its world and its poses' truth).
+CheckResult CheckAgainstCeres(Slam2DDriver& driver, WorldRecorder&& recorder, const MillionWorld& world,
                               const Options& options);
 std::string CheckSummary(const nlohmann::json& check);
 

@@ -340,9 +340,15 @@ Result Run(const Options& o) {
 
   Result result;
   if (recorder) {
-    const CheckResult check = CheckAgainstCeres(driver, std::move(*recorder).Build(), world, o);
+    const CheckResult check = CheckAgainstCeres(driver, std::move(*recorder), world, o);
     out["ceres_check"] = check.json;
     result.check_passed = check.passed;
+  } else {
+    out["quality"] = {
+        {"skipped",
+         "no batch solve: the optimum of a world this large is not computed (--ceres-check on small worlds; "
+         "the map quality of the largest million worlds a batch solve takes is the complexity sweep's, "
+         "results/complexity)"}};
   }
   std::ofstream(o.out_dir + "/million_loop.json") << out.dump(1) << "\n";
   std::filesystem::remove(o.out_dir + "/million_loop.partial.json");

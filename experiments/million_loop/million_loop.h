@@ -37,6 +37,8 @@ struct Options {
   // more than linear_tolerance, or when its RMS landmark distance to the optimum exceeds
   // optimum_fraction x that of dead reckoning (the treemap keeps each leaf's first linearisation, so with
   // run F's heading drift between revisits it is metres, not millimetres, from the optimum; reported).
+  // The check also judges the treemap's map and dead reckoning's against the optimum (Delta chi2, per dof,
+  // aligned RMS: "ceres_check"/"quality"); without it the JSON's "quality" says why there is none.
   bool ceres_check = false;
   double linear_tolerance = 1e-5;  // m, max abs landmark difference (normal equations over ~10 km of path)
   double optimum_fraction = 0.5;
