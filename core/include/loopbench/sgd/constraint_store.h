@@ -5,7 +5,7 @@
 // applies them (a < b; one given with the higher index first is inverted, §1.3). The information is kept
 // once per distinct matrix in a table; a constraint holds a 4-byte index into it, and nothing while the
 // whole store has one matrix (the Manhattan world, M3500). So a constraint costs 32 bytes (36 with several
-// matrices) and a pose 24, against about 110 and 40 in a Problem2D. SolveSgd (sgd/olson.h) runs on it
+// matrices) and a pose 24, against 128 and 64 in a Problem2D. SolveSgd (sgd/olson.h) runs on it
 // directly, or builds it from a Problem2D; sim/manhattan.h streams a generated world into it.
 
 #include <array>
@@ -24,6 +24,7 @@ struct SgdConstraint {
   double x, y, theta;
   std::int32_t a, b;
 };
+static_assert(sizeof(SgdConstraint) == 32);
 
 class SgdConstraintStore {
  public:
