@@ -46,6 +46,7 @@ add_library(loopbench_core STATIC
   src/io/format.cc
   src/ceres/ground_truth.cc
   src/ceres/ground_truth_json.cc
+  src/ceres/incremental_start.cc
   src/ceres/linear_solve.cc
   src/ceres/ceres_loader.cc
   src/module/module_loader.cc

@@ -90,6 +90,7 @@ target_include_directories(corpus_replay_test PRIVATE ${PROJECT_SOURCE_DIR}/fuzz
 target_compile_definitions(corpus_replay_test PRIVATE LOOPBENCH_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/corpus")
 loopbench_test(initialise_test)
 loopbench_test(ground_truth_test loopbench_ceres_objects GTest::gmock)  # the module's internals
+loopbench_test(incremental_start_test)
 # Ceres' optimum on the public M3500 and Intel files, read from ../shared/data (skipped without them).
 loopbench_test(optima_test)
 target_compile_definitions(optima_test PRIVATE LOOPBENCH_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")

@@ -323,9 +323,10 @@ GroundTruthOptions BestOptions() {
   return options;
 }
 
-TEST(GroundTruthOptions, BestIsFileOdometryTreeChordal) {
+TEST(GroundTruthOptions, BestIsFileOdometryTreeChordalIncremental) {
   const std::vector<Initialisation> expected = {Initialisation::kFile, Initialisation::kOdometry,
-                                                Initialisation::kTree, Initialisation::kChordal};
+                                                Initialisation::kTree, Initialisation::kChordal,
+                                                Initialisation::kIncremental};
   EXPECT_EQ(GroundTruthOptions::Best(), expected);
   std::string error;
   EXPECT_TRUE(BestOptions().IsValid(&error)) << error;
@@ -459,12 +460,12 @@ TEST(SolveGroundTruth, BestModeEscapesTheLocalMinimumOfAWoundStart) {
   std::vector<SE2> truth;
   Problem2D problem = WoundLoop(8, 1.0, &truth);
   const GroundTruthSummary summary = SolveGroundTruth(BestOptions(), &problem);
-  ASSERT_EQ(summary.runs.size(), 4u);
+  ASSERT_EQ(summary.runs.size(), 5u);
   const GroundTruthRun& file = summary.runs[0];
   ASSERT_EQ(file.initialisation, Initialisation::kFile);
   EXPECT_TRUE(file.converged) << file.termination;
   EXPECT_NEAR(file.final_chi2, 4.0 * std::numbers::pi * std::numbers::pi / 8.0, 1e-9);
-  for (int k = 1; k < 4; ++k) {
+  for (int k = 1; k < 5; ++k) {
     EXPECT_LT(summary.runs[k].final_chi2, 1e-20) << ToString(summary.runs[k].initialisation);
   }
   EXPECT_NE(summary.best().initialisation, Initialisation::kFile);
@@ -483,11 +484,11 @@ TEST(SolveGroundTruth, SameMinimumFromEveryStartIsNotDistinct) {
     Problem2D problem = MakeLoop({.poses = 12, .points = 2, .sigma = sigma});
     Perturb(0.1, 2, &problem);
     const GroundTruthSummary summary = SolveGroundTruth(BestOptions(), &problem);
-    ASSERT_EQ(summary.runs.size(), 4u);
+    ASSERT_EQ(summary.runs.size(), 5u);
     EXPECT_FALSE(summary.distinct_minima) << summary.BriefReport();
     const std::string report = summary.BriefReport();
     EXPECT_NE(report.find("all starts reached the same minimum"), std::string::npos) << report;
-    EXPECT_EQ(std::count(report.begin(), report.end(), '\n'), 5) << report;
+    EXPECT_EQ(std::count(report.begin(), report.end(), '\n'), 6) << report;
     for (const GroundTruthRun& run : summary.runs) {
       EXPECT_TRUE(run.converged) << run.termination;
       EXPECT_GE(summary.best().final_chi2, 0.0);
@@ -537,7 +538,7 @@ TEST(SolveGroundTruth, RecordsTheChi2OfEachStart) {
   for (const GroundTruthRun& run : summary.runs) {
     Problem2D start = MakeLoop({.poses = 10, .points = 2, .sigma = 0.05});
     Perturb(0.3, 9, &start);
-    Initialise(run.initialisation, &start);
+    InitialiseStart(run.initialisation, IncrementalStartOptions(), &start);
     EXPECT_DOUBLE_EQ(run.initial_chi2, Chi2(start)) << ToString(run.initialisation);
   }
 }
@@ -576,7 +577,8 @@ TEST(SolveGroundTruth, PrintsNothingOnStdout) {
 TEST(GroundTruthJson, WritesTheDocumentedKeys) {
   GroundTruthOptions options = BestOptions();
   const nlohmann::json o = ToJson(options);
-  EXPECT_EQ(o.at("initialisations"), nlohmann::json({"file", "odometry", "tree", "chordal"}));
+  EXPECT_EQ(o.at("initialisations"), nlohmann::json({"file", "odometry", "tree", "chordal", "incremental"}));
+  EXPECT_EQ(o.at("incremental").at("growth"), 1.1);
   EXPECT_EQ(o.at("max_iterations"), 200);
   EXPECT_EQ(o.at("function_tolerance"), 1e-12);
   EXPECT_EQ(o.at("gradient_tolerance"), 1e-12);
@@ -588,9 +590,10 @@ TEST(GroundTruthJson, WritesTheDocumentedKeys) {
   Problem2D problem = WoundLoop(8, 1.0, &truth);
   const GroundTruthSummary summary = SolveGroundTruth(options, &problem);
   const nlohmann::json s = ToJson(summary);
-  ASSERT_EQ(s.at("runs").size(), 4u);
-  for (std::size_t k = 0; k < 4; ++k) {
+  ASSERT_EQ(s.at("runs").size(), 5u);
+  for (std::size_t k = 0; k < 5; ++k) {
     const nlohmann::json& run = s.at("runs")[k];
+    EXPECT_EQ(run.contains("start"), summary.runs[k].initialisation == Initialisation::kIncremental);
     EXPECT_EQ(run.at("init"), std::string(ToString(summary.runs[k].initialisation)));
     EXPECT_EQ(run.at("initial_chi2"), summary.runs[k].initial_chi2);
     EXPECT_EQ(run.at("final_chi2"), summary.runs[k].final_chi2);

@@ -69,8 +69,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   solve_cmd
       ->add_option("--init", solve.init,
-                   "Initial estimate: file, odometry, tree, chordal, or best (all, keep lowest chi2)")
-      ->check(CLI::IsMember({"file", "odometry", "tree", "chordal", "best"}))
+                   "Initial estimate: file, odometry, tree, chordal, incremental (poses in id order, "
+                   "growing prefixes solved by gn), or best (all, keep lowest chi2; ceres only)")
+      ->check(CLI::IsMember({"file", "odometry", "tree", "chordal", "incremental", "best"}))
       ->capture_default_str();
   solve_cmd->add_option("--in", solve.in, "Input graph file")->required();
   solve_cmd->add_option("--format", solve.format, "Input format (" + formats + ")")

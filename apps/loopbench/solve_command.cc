@@ -148,7 +148,7 @@ void Prepare(const SolveCommandOptions& o, const EngineInfo& info, Problem2D* pr
   if (o.engine == "ceres" || info.incremental) return;  // Ceres starts itself; incremental engines step
   Initialisation init;
   ParseInitialisation(o.init, &init);
-  Initialise(init, problem);
+  InitialiseStart(init, {}, problem);
 }
 
 // --quality: the optimum of the same data is Ceres to convergence from the engine's result and from the

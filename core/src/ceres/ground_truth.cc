@@ -39,7 +39,8 @@ bool SameMinimum(double chi2, double best, double tolerance) {
 }  // namespace
 
 std::vector<Initialisation> GroundTruthOptions::Best() {
-  return {Initialisation::kFile, Initialisation::kOdometry, Initialisation::kTree, Initialisation::kChordal};
+  return {Initialisation::kFile, Initialisation::kOdometry, Initialisation::kTree, Initialisation::kChordal,
+          Initialisation::kIncremental};
 }
 
 bool GroundTruthOptions::IsValid(std::string* error) const {
@@ -54,7 +55,7 @@ bool GroundTruthOptions::IsValid(std::string* error) const {
   if (!IsFiniteNonNegative(parameter_tolerance)) return fail("parameter_tolerance must be finite and >= 0");
   if (!IsFiniteNonNegative(minima_tolerance)) return fail("minima_tolerance must be finite and >= 0");
   if (num_threads < 1) return fail("num_threads must be at least 1");
-  return true;
+  return incremental.IsValid(error);
 }
 
 std::string GroundTruthSummary::BriefReport() const {
@@ -62,7 +63,7 @@ std::string GroundTruthSummary::BriefReport() const {
   char line[256];
   for (std::size_t k = 0; k < runs.size(); ++k) {
     const GroundTruthRun& run = runs[k];
-    std::snprintf(line, sizeof(line), "%s%-8s chi2 %.10g -> %.10g, %d iterations, %.3f s, %s: ",
+    std::snprintf(line, sizeof(line), "%s%-11s chi2 %.10g -> %.10g, %d iterations, %.3f s, %s: ",
                   static_cast<int>(k) == best_run ? "* " : "  ",
                   std::string(ToString(run.initialisation)).c_str(), run.initial_chi2, run.final_chi2,
                   run.iterations, run.seconds, run.converged ? "converged" : "not converged");
@@ -99,8 +100,8 @@ GroundTruthSummary SolveGroundTruth(const GroundTruthOptions& options, Problem2D
   for (Initialisation init : options.initialisations) {
     const auto start = std::chrono::steady_clock::now();
     Problem2D candidate = *problem;
-    Initialise(init, &candidate);
     GroundTruthRun run;
+    InitialiseStart(init, options.incremental, &candidate, &run.start);
     run.initialisation = init;
     run.initial_chi2 = Chi2(candidate);
 

@@ -7,7 +7,7 @@ namespace loopbench {
 namespace {
 
 nlohmann::json ToJson(const GroundTruthRun& run) {
-  return {
+  nlohmann::json json = {
       {"init", std::string(ToString(run.initialisation))},
       {"initial_chi2", run.initial_chi2},
       {"final_chi2", run.final_chi2},
@@ -16,6 +16,8 @@ nlohmann::json ToJson(const GroundTruthRun& run) {
       {"converged", run.converged},
       {"termination", run.termination},
   };
+  if (run.initialisation == Initialisation::kIncremental) json["start"] = ToJson(run.start);
+  return json;
 }
 
 }  // namespace
@@ -31,6 +33,7 @@ nlohmann::json ToJson(const GroundTruthOptions& options) {
       {"parameter_tolerance", options.parameter_tolerance},
       {"minima_tolerance", options.minima_tolerance},
       {"num_threads", options.num_threads},
+      {"incremental", ToJson(options.incremental)},
   };
 }
 

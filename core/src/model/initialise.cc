@@ -293,13 +293,15 @@ std::string_view ToString(Initialisation init) {
       return "tree";
     case Initialisation::kChordal:
       return "chordal";
+    case Initialisation::kIncremental:
+      return "incremental";
   }
   return "unknown";
 }
 
 bool ParseInitialisation(std::string_view text, Initialisation* init) {
-  for (Initialisation candidate :
-       {Initialisation::kFile, Initialisation::kOdometry, Initialisation::kTree, Initialisation::kChordal}) {
+  for (Initialisation candidate : {Initialisation::kFile, Initialisation::kOdometry, Initialisation::kTree,
+                                   Initialisation::kChordal, Initialisation::kIncremental}) {
     if (text == ToString(candidate)) {
       *init = candidate;
       return true;
@@ -321,6 +323,10 @@ void Initialise(Initialisation init, Problem2D* problem) {
     case Initialisation::kChordal:
       InitialiseChordal(problem);
       return;
+    case Initialisation::kIncremental:
+      throw std::invalid_argument(
+          "Initialise: the incremental start needs a solver; call InitialiseStart "
+          "(loopbench/ceres/incremental_start.h)");
   }
   throw std::invalid_argument("Initialise: unknown initialisation");
 }

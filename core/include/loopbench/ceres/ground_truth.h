@@ -7,21 +7,25 @@
 // gauge (Problem2D::GaugePoses and fixed points) is held constant.
 //
 // With several initialisations ("ground truth" mode) each is solved from its own start, the lowest final
-// chi2 wins, and the Summary says when the runs ended in different minima.
+// chi2 wins, and the Summary says when the runs ended in different minima. The incremental start solves
+// growing prefixes of the poses with Gauss-Newton before the Ceres solve (ceres/incremental_start.h).
 
 #include <string>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "loopbench/ceres/incremental_start.h"
 #include "loopbench/model/initialise.h"
 #include "loopbench/model/problem2d.h"
 
 namespace loopbench {
 
 struct GroundTruthOptions {
-  // Starts to try, in order. "best" is {kFile, kOdometry, kTree, kChordal}.
+  // Starts to try, in order. "best" is {kFile, kOdometry, kTree, kChordal, kIncremental}.
   std::vector<Initialisation> initialisations = {Initialisation::kFile};
+  // The incremental start's schedule (used only when it is one of the initialisations).
+  IncrementalStartOptions incremental;
   // Maximum Levenberg-Marquardt iterations per start.
   int max_iterations = 200;
   // Ceres' convergence tolerances (relative cost change, gradient max-norm, relative step).
@@ -44,6 +48,7 @@ struct GroundTruthRun {
   double seconds = 0.0;  // initialisation + solve
   bool converged = false;
   std::string termination;  // Ceres' message
+  IncrementalStartSummary start;  // the incremental start's prefix solves (empty for the other starts)
 };
 
 struct GroundTruthSummary {
