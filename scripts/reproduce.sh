@@ -129,12 +129,14 @@ pose_graphs() {
   scratch=$(mktemp -d)
   mkdir -p "$d"
   for w in "${windows[@]}"; do
-    "$lb" solve --engine treemap --in "$m3500" --window "$w" --out "$scratch/m35_$w.g2o" > "$d/M3500_window$w.json"
+    "$lb" solve --engine treemap --quality --in "$m3500" --window "$w" --out "$scratch/m35_$w.g2o" > "$d/M3500_window$w.json"
   done
   [ "$quick" = yes ] ||
-    "$lb" solve --engine treemap --in "$m3500" --relinearize 5 --out "$scratch/m_r.g2o" > "$d/M3500_window3_relinearize5.json"
-  "$lb" solve --engine treemap --in "$intel" --out "$scratch/intel_3.g2o" > "$d/INTEL_window3.json"
-  "$lb" solve --engine treemap --in "$intel" --relinearize 2 --out "$scratch/intel_r.g2o" > "$d/INTEL_window3_relinearize2.json"
+    "$lb" solve --engine treemap --quality --in "$m3500" --relinearize 5 --out "$scratch/m_r.g2o" > "$d/M3500_window3_relinearize5.json"
+  [ "$quick" = yes ] || "$lb" solve --engine treemap --quality --in "$m3500" --relinearize-threshold 1 \
+    --out "$scratch/m_t.g2o" > "$d/M3500_window3_threshold1.json"
+  "$lb" solve --engine treemap --quality --in "$intel" --out "$scratch/intel_3.g2o" > "$d/INTEL_window3.json"
+  "$lb" solve --engine treemap --quality --in "$intel" --relinearize 2 --out "$scratch/intel_r.g2o" > "$d/INTEL_window3_relinearize2.json"
   rm -rf "$scratch"
 }
 
