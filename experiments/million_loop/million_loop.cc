@@ -350,7 +350,7 @@ Result Run(const Options& o) {
          "the map quality of the largest million worlds a batch solve takes is the complexity sweep's, "
          "results/complexity)"}};
   }
-  std::ofstream(o.out_dir + "/million_loop.json") << out.dump(1) << "\n";
+  std::ofstream(o.out_dir + "/million_loop.json") << out.dump() << "\n";
   std::filesystem::remove(o.out_dir + "/million_loop.partial.json");
 
   std::ostringstream s;
