@@ -185,6 +185,10 @@ target_link_libraries(treemap_building_quality_test PRIVATE loopbench::treemap_b
 add_test(NAME Charts.Python COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/charts_test.py)
 set_tests_properties(Charts.Python PROPERTIES SKIP_RETURN_CODE 77 LABELS "integration;slow")
 
+# experiments/olson2006: each map against the optimum (Delta chi2 per dof, aligned RMS) at the panels' budgets.
+loopbench_test(olson2006_test)
+target_link_libraries(olson2006_test PRIVATE loopbench::olson2006)
+
 # experiments/olson2007: the batch-every-k method against Ceres, and Run on a generated world (a second).
 loopbench_test(olson2007_test)
 target_link_libraries(olson2007_test PRIVATE loopbench::olson2007)

@@ -26,6 +26,7 @@
 #include "loopbench/report/provenance.h"
 #include "loopbench/sgd/olson.h"
 #include "loopbench/sim/manhattan.h"
+#include "quality.h"
 #include "scale.h"
 
 namespace loopbench::olson2006 {
@@ -40,16 +41,6 @@ struct Input {
   std::optional<std::uint64_t> seed;
   std::string path;  // empty when generated
 };
-
-// RMS pose position error after the best rigid alignment of the estimate onto the truth (model/quality.h).
-double AlignedRmsError(const Problem2D& p, const std::vector<SE2>& truth) {
-  std::vector<Vector2> a, b;
-  for (size_t i = 0; i < truth.size(); ++i) {
-    a.push_back(p.poses[i].estimate.translation());
-    b.push_back(truth[i].translation());
-  }
-  return AlignedRms(a, b);
-}
 
 // The next 1, 2 or 5 times a power of ten seconds after `t`.
 double NextRoundSeconds(double t) {
@@ -76,14 +67,17 @@ json ThinTrace(const json& trace) {
   return thin;
 }
 
-double ChiStar(const Problem2D& problem, const Options& o, json* record) {
+// Ceres from every start (the best one wins), to convergence; its summary in *record and, with `check`,
+// the optimum's estimate in *optimum and OptimumCheck's verdict in *check.
+double ChiStar(const Problem2D& problem, json* record, Problem2D* optimum = nullptr, json* check = nullptr) {
   Problem2D copy = problem;
   GroundTruthOptions gt;
   gt.initialisations = GroundTruthOptions::Best();
   gt.max_iterations = 1000;
   const GroundTruthSummary s = SolveGroundTruth(gt, &copy);
-  (void)o;
   *record = ToJson(s);
+  if (check) *check = OptimumCheck(s, copy, gt.max_iterations);
+  if (optimum) *optimum = std::move(copy);
   return s.best().final_chi2;
 }
 
@@ -98,16 +92,64 @@ json Polish(Problem2D* p, const Options& o) {
           {"seconds", s.seconds}};
 }
 
+// One engine from the input's estimate under the shared time budget and its own iteration cap; `p` ends at
+// its final map and `snapshots` hold its maps at the panels' budgets.
+json RunOne(const std::string& name, int cap, const Input& in, const Options& o, double chi2_star,
+            Problem2D* p, BudgetSnapshots* snapshots) {
+  EngineOptions options;
+  StoppingRule rule;
+  rule.max_seconds = o.seconds_per_engine;
+  rule.max_iterations = cap;
+  std::optional<FrameWriter> frames;
+  Problem2D truth;
+  if (name == "sgd" && !o.frames_dir.empty() && !in.truth.empty()) {  // the generated world
+    truth = in.problem;
+    for (size_t i = 0; i < truth.poses.size(); ++i) truth.poses[i].estimate = in.truth[i];
+    FrameOptions f;
+    f.dir = o.frames_dir;
+    f.every = o.frames_every;
+    f.text = ProvenanceText(CollectProvenance({in.path, in.seed, o.command_line}));
+    f.text["engine"] = "sgd";
+    f.text["Caption"] = "SGD on " + in.name + " (ground truth in light green)";
+    frames.emplace(f, FrameBounds(*p, &truth), &truth);
+  }
+  rule.observer = [&](const TracePoint& t) {
+    snapshots->Observe(t);
+    if (frames) frames->Observe(*p, t);
+  };
+  options.SetStopping(rule);
+  const EngineSummary s = RunEngine(name, options, p);
+  snapshots->Finish(s.trace.back());
+  if (frames) frames->Finish(*p, s.trace.back());
+  json e = ToJson(s, true);
+  e["trace"] = ThinTrace(e["trace"]);
+  e["trace_thinned"] = "about 20 points per decade of iterations, and the last";
+  e["time_to_level"] = TimesToLevels(s.trace, chi2_star);
+  if (frames) e["frames"] = {{"dir", o.frames_dir}, {"every", o.frames_every}, {"written", frames->frames()}};
+  return e;
+}
+
 json Compare(const Input& in, const Options& o) {
   json result;
   result["input"] = in.name;
-  json ceres;
-  const double chi2_star = ChiStar(in.problem, o, &ceres);
+  json ceres, quality;
+  Problem2D optimum;
+  const double chi2_star = ChiStar(in.problem, &ceres, &optimum, &quality["optimum"]);
   result["chi2_star"] = chi2_star;
   result["ceres"] = ceres;
   result["initial_chi2"] = Chi2(in.problem);
-  StoppingRule stopping;
-  stopping.max_seconds = o.seconds_per_engine;
+  Problem2D truth = in.problem;
+  for (size_t i = 0; i < in.truth.size(); ++i) truth.poses[i].estimate = in.truth[i];
+  const Problem2D* t = in.truth.empty() ? nullptr : &truth;
+  const std::vector<double> budgets = EqualTimeBudgets(o.seconds_per_engine);
+  quality["note"] =
+      "each map against the optimum (Ceres from every start, to convergence): Delta chi2 = chi2 - chi2*, "
+      "dof = 3 per pose less the gauge pose's 3, position RMS after a rigid alignment to the optimum and to "
+      "the truth (null without one); engines at the map panels' budgets, the state a run with that budget "
+      "stops in (the first trace row at or past it; the final map when the run stopped earlier)";
+  quality["optimum"]["rms_to_truth_m"] = ToJson(CompareToOptimum(optimum, optimum, t))["rms_to_truth_m"];
+  quality["budgets_seconds"] = budgets;
+  quality["dead_reckoning"] = ToJson(CompareToOptimum(in.problem, optimum, t));
 
   // The three engines through the registry, each with its own iteration cap under the shared time budget.
   const std::map<std::string, int> max_iterations = {
@@ -115,45 +157,26 @@ json Compare(const Input& in, const Options& o) {
   json engines = json::object();
   for (const auto& [name, cap] : max_iterations) {
     Problem2D p = in.problem;
-    EngineOptions options;
-    StoppingRule rule = stopping;
-    rule.max_iterations = cap;
-    std::optional<FrameWriter> frames;
-    Problem2D truth;
-    if (name == "sgd" && !o.frames_dir.empty() && !in.truth.empty()) {  // the generated world
-      truth = in.problem;
-      for (size_t i = 0; i < truth.poses.size(); ++i) truth.poses[i].estimate = in.truth[i];
-      FrameOptions f;
-      f.dir = o.frames_dir;
-      f.every = o.frames_every;
-      f.text = ProvenanceText(CollectProvenance({in.path, in.seed, o.command_line}));
-      f.text["engine"] = "sgd";
-      f.text["Caption"] = "SGD on " + in.name + " (ground truth in light green)";
-      frames.emplace(f, FrameBounds(p, &truth), &truth);
-      rule.observer = [&](const TracePoint& t) { frames->Observe(p, t); };
+    BudgetSnapshots snapshots(budgets, &p);
+    json e = RunOne(name, cap, in, o, chi2_star, &p, &snapshots);
+    for (const BudgetSnapshots::Snapshot& s : snapshots.snapshots())
+      quality["engines"][name].push_back(SnapshotQuality(s, optimum, t));
+    if (t) e["rms_position_error_m"] = quality["engines"][name].back()["rms_to_truth_m"];  // the final map
+    if (name == "sgd") {  // SGD's result, polished
+      e["then_ceres"] = Polish(&p, o);
+      quality["sgd_then_ceres"] = ToJson(CompareToOptimum(p, optimum, t));
     }
-    options.SetStopping(rule);
-    const EngineSummary s = RunEngine(name, options, &p);
-    if (frames) frames->Finish(p, s.trace.back());
-    json e = ToJson(s, true);
-    e["trace"] = ThinTrace(e["trace"]);
-    e["trace_thinned"] = "about 20 points per decade of iterations, and the last";
-    e["time_to_level"] = TimesToLevels(s.trace, chi2_star);
-    if (!in.truth.empty()) e["rms_position_error_m"] = AlignedRmsError(p, in.truth);
-    if (frames)
-      e["frames"] = {{"dir", o.frames_dir}, {"every", o.frames_every}, {"written", frames->frames()}};
-    if (name == "sgd") e["then_ceres"] = Polish(&p, o);  // SGD's result, polished
     engines[name] = e;
   }
   result["engines"] = engines;
   Problem2D from_start = in.problem;
   result["ceres_from_start"] = Polish(&from_start, o);
-  if (!in.truth.empty()) {
-    Problem2D truth = in.problem;
-    for (size_t i = 0; i < truth.poses.size(); ++i) truth.poses[i].estimate = in.truth[i];
+  quality["ceres_from_start"] = ToJson(CompareToOptimum(from_start, optimum, t));
+  if (t) {
     result["chi2_ground_truth"] = Chi2(truth);
-    result["rms_position_error_dead_reckoning_m"] = AlignedRmsError(in.problem, in.truth);
+    result["rms_position_error_dead_reckoning_m"] = quality["dead_reckoning"]["rms_to_truth_m"];
   }
+  result["quality"] = quality;
   result["provenance"] = CollectProvenance({in.path, in.seed, o.command_line});
   return result;
 }
@@ -162,7 +185,7 @@ json PoorInitial(const Input& in, const Options& o) {
   json r;
   r["input"] = in.name;
   json ceres_record;
-  r["chi2_star"] = ChiStar(in.problem, o, &ceres_record);
+  r["chi2_star"] = ChiStar(in.problem, &ceres_record);
   r["initial_chi2"] = Chi2(in.problem);
   GroundTruthOptions from_file;
   from_file.max_iterations = o.ceres_max_iterations;
@@ -281,6 +304,7 @@ void ComparePart(const Options& o, const std::filesystem::path& dir, std::ostrin
   std::ostringstream ratios;
   ratios.precision(3);
   ratios << "\n| input | level | GS / SGD | MLR / SGD |\n|---|---|---|---|\n";
+  std::string quality = "\n" + QualityTableHeader();
   for (const Input& in : inputs) {
     json r = Compare(in, o);
     r["options"] = ToJson(o);
@@ -305,6 +329,7 @@ void ComparePart(const Options& o, const std::filesystem::path& dir, std::ostrin
       }
     }
     r["time_ratio_to_sgd"] = ratio_json;
+    quality += QualityTableRows(in.name, r["quality"]);
     experiments::WriteJson(dir / ("comparison_" + in.name + ".json"), r);
     for (const char* engine : {"gauss-seidel", "mlr", "sgd"}) {
       const json& e = r["engines"][engine];
@@ -320,7 +345,7 @@ void ComparePart(const Options& o, const std::filesystem::path& dir, std::ostrin
     }
   }
 
-  md << ratios.str();
+  md << ratios.str() << quality;
 }
 
 // Part (2): poor initial estimates.
