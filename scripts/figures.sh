@@ -89,14 +89,15 @@ print(" ".join(f for f in files if not os.path.exists(os.path.join(sys.argv[2], 
   fi
 done
 
-# (c) the million-landmark run's start story before and after its final loop: drawn by million_loop itself
-# (OSMesa), copied here.
+# (c) the start story of the quick million world (1 tower x 3 stories, where the optimum can be computed)
+# before its final loop, against the optimum of the data seen by then, and after the run, against the
+# optimum of all the data: drawn by million_loop --quick itself (OSMesa), copied here.
 for when in before after; do
-  src="$results/million_loop/start_$when.png"
+  src="$results/million_loop/quick/start_$when.png"
   if [ -f "$src" ]; then
     cp "$src" "$out/million_loop_start_$when.png" && say "wrote $out/million_loop_start_$when.png"
   else
-    say "(c) million_loop_start_$when skipped: no $src"
+    say "(c) million_loop_start_$when skipped: no $src (million_loop --quick --out $results/million_loop/quick)"
   fi
 done
 exit $failed

@@ -8,8 +8,13 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <string>
+#include <vector>
 
+#include "check.h"
+#include "loopbench/model/chi2.h"
+#include "loopbench/model/residuals.h"
 #include "million_loop.h"
 
 namespace loopbench {
@@ -78,6 +83,77 @@ TEST(MillionLoop, QuickMatchesCeres) {
   EXPECT_GT(dr["rms_to_optimum_m"].get<double>(), treemap["rms_to_optimum_m"].get<double>());
   EXPECT_TRUE(q["rows"][0]["full"].is_null());  // the treemap dropped poses: only its landmarks are judged
   EXPECT_TRUE(q["rows"][1]["full"].is_object());
+  // Figure (c): the start story before its final loop against the optimum of the data seen by then, after
+  // the run against the whole world's. Holding only the story's landmarks costs no more than holding all.
+  const nlohmann::json& story = j["ceres_check"]["start_story"];
+  const int steps = j["totals"]["steps"];
+  ASSERT_TRUE(story.contains("before") && story.contains("after")) << story.dump();
+  EXPECT_GT(story["before"]["steps"].get<int>(), 0);
+  EXPECT_LT(story["before"]["steps"].get<int>(), steps);
+  EXPECT_EQ(story["before"]["steps"], j["snapshots"]["before"]["step"]);
+  EXPECT_TRUE(story["before"]["quality"]["optimum"]["converged"]);
+  const double chi2_before = story["before"]["quality"]["optimum"]["chi2_star"];
+  EXPECT_LT(chi2_before, q["optimum"]["chi2_star"].get<double>());  // fewer measurements
+  for (const char* when : {"before", "after"}) {
+    const nlohmann::json& s = story[when]["story"];
+    const nlohmann::json& whole =
+        std::string(when) == "before" ? story["before"]["quality"]["rows"][0]["landmarks_only"] : treemap;
+    EXPECT_TRUE(s["rest_given_story"]["converged"]) << when;
+    EXPECT_GE(s["delta_chi2"].get<double>(), -1e-6 * s["chi2_star"].get<double>()) << when;
+    EXPECT_LE(s["delta_chi2"].get<double>(), whole["delta_chi2"].get<double>()) << when;
+    EXPECT_EQ(s["landmarks"], j["snapshots"][when]["landmarks"]) << when;
+    EXPECT_LE(s["aligned_rms_to_optimum_m"].get<double>(), s["rms_to_optimum_m"].get<double>() + 1e-9);
+    EXPECT_LE(j["snapshots"][when]["judged_estimate_max_difference_m"].get<double>(), 1e-6) << when;
+  }
+}
+
+// The data an online estimate had before step t (WorldRecorder::Build(t)): its chi2 at the truth is the sum
+// over the first t steps' measurements, evaluated here straight from the streamed steps.
+TEST(MillionLoop, PrefixHoldsExactlyTheMeasurementsOfItsSteps) {
+  MillionOptions w;
+  w.towers = 1;
+  w.stories = 1;
+  MillionWorld world(w);
+  million_loop::WorldRecorder recorder;
+  std::vector<MillionStep> steps;
+  MillionStep ms;
+  while (world.Next(&ms)) {
+    recorder.Add(ms);
+    steps.push_back(ms);
+  }
+  const int n = static_cast<int>(steps.size());
+  ASSERT_GT(n, 100);
+  const Problem2D full = recorder.Build();
+  for (int t : {1, 2, n / 3, n - 1, n}) {
+    const Problem2D prefix = recorder.Build(t), truth = recorder.Truth(prefix, world);
+    double chi2 = 0;
+    size_t observations = 0;
+    std::set<int> seen;
+    for (int k = 0; k < t; ++k) {
+      const MillionStep& s = steps[static_cast<size_t>(k)];
+      if (k > 0) {
+        const Vector3 e =
+            PoseEdgeError(steps[static_cast<size_t>(k) - 1].true_pose, s.true_pose, s.odometry());
+        chi2 += e.dot(s.odometry_information() * e);
+      }
+      for (const Observation& o : s.observations) {
+        const Vector2 e = ObservationError(s.true_pose, world.TrueLandmark(o.point), o.measurement);
+        chi2 += e.dot(o.information * e);
+        seen.insert(o.point);
+      }
+      observations += s.observations.size();
+    }
+    EXPECT_EQ(prefix.poses.size(), static_cast<size_t>(t));
+    EXPECT_EQ(prefix.edges.size(), static_cast<size_t>(t - 1));
+    EXPECT_EQ(prefix.observations.size(), observations);
+    EXPECT_EQ(prefix.points.size(), seen.size());
+    EXPECT_NEAR(Chi2(truth), chi2, 1e-9 * std::max(1.0, chi2)) << "first " << t << " steps";
+    for (int i = 0; i < t; i += std::max(1, t / 7)) {  // the same dead reckoning as the whole world's
+      EXPECT_EQ(prefix.poses[static_cast<size_t>(i)].estimate.translation(),
+                full.poses[static_cast<size_t>(i)].estimate.translation());
+    }
+  }
+  EXPECT_THROW(recorder.Build(n + 1), std::invalid_argument);
 }
 
 }  // namespace

@@ -97,5 +97,40 @@ TEST(ComplexityQualityTable, IsZeroAtTheOptimumAndPositiveForAPerturbedMap) {
   EXPECT_EQ(table["rows"][2]["skipped"], "incomplete map");
 }
 
+// A subset of the map judged on its own: the held landmarks stay where they are put, the others move with
+// the poses, so holding fewer never costs more, and holding part of the optimum's own map costs nothing.
+TEST(ProfilePoses, HoldsOnlyTheGivenLandmarksAndFreesTheRest) {
+  const complexity::WorldSpec spec = complexity::ParseWorldSpec("building:100", 1);
+  const Problem2D problem = complexity::BuildProblem(spec, nullptr);
+  Problem2D optimum = problem;
+  GroundTruthOptions g;
+  g.max_iterations = 500;
+  ASSERT_TRUE(SolveGroundTruth(g, &optimum).best().converged);
+  const double chi2_star = Chi2(optimum);
+  std::vector<Vector2> best, bent;
+  for (const PointVertex& v : optimum.points) best.push_back(v.estimate);
+  for (size_t j = 0; j < best.size(); ++j) bent.push_back(best[j] + Vector2(j % 2 ? 0.05 : -0.05, 0.0));
+  std::vector<int> half;
+  for (int j = 0; j < static_cast<int>(best.size()) / 2; ++j) half.push_back(j);
+
+  GroundTruthRun run;
+  const Problem2D all = experiments::ProfilePoses(problem, bent, 500, &run);
+  const Problem2D some = experiments::ProfilePoses(problem, bent, 500, &run, &half);
+  EXPECT_TRUE(run.converged);
+  for (int j : half) EXPECT_EQ(some.points[static_cast<size_t>(j)].estimate, bent[static_cast<size_t>(j)]);
+  double moved = 0;
+  for (size_t j = half.size(); j < bent.size(); ++j) moved += (some.points[j].estimate - bent[j]).norm();
+  EXPECT_GT(moved, 0.01);
+  EXPECT_LT(Chi2(some), Chi2(all));
+  EXPECT_GT(Chi2(some), chi2_star + 1.0);
+  // Half of the optimum's own map held, the other half started bent: the rest finds the optimum again.
+  std::vector<Vector2> mixed = bent;
+  for (int j : half) mixed[static_cast<size_t>(j)] = best[static_cast<size_t>(j)];
+  const Problem2D own = experiments::ProfilePoses(problem, mixed, 500, &run, &half);
+  EXPECT_NEAR(Chi2(own), chi2_star, 1e-6 * chi2_star);
+  const std::vector<int> outside = {static_cast<int>(best.size())};
+  EXPECT_THROW(experiments::ProfilePoses(problem, bent, 500, &run, &outside), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace loopbench

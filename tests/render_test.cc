@@ -162,6 +162,24 @@ TEST(OsmesaRenderer, DrawsEachElementWhereItBelongsInItsColour) {
   EXPECT_EQ(bar.outside, 0);
 }
 
+// An optimum layer (figure (c)): its dots in their own colour where they belong, the truth then lighter.
+TEST(OsmesaRenderer, DrawsAnOptimumLayerAndTheTruthLighterBehindIt) {
+  SKIP_WITHOUT_RENDERER();
+  OsmesaRenderer renderer;
+  MapScene scene = KnownScene();
+  scene.landmarks_optimum = {Vector2(10, 8)};  // -> (220, 60)
+  const Image image = DrawMap(scene, renderer, KnownOptions());
+  const Count blue = CountColour(image, palette::kLandmarkOptimum, {{215, 55, 225, 65}});
+  EXPECT_GE(blue.inside, 9);
+  EXPECT_EQ(blue.outside, 0);
+  const Box truth{215, 115, 225, 125};
+  EXPECT_GE(CountColour(image, palette::kLandmarkTruthLight, {truth}).inside, 9);
+  EXPECT_EQ(CountColour(image, palette::kLandmarkTruth, {}).inside +
+                CountColour(image, palette::kLandmarkTruth, {}).outside,
+            0);
+  EXPECT_GE(CountColour(image, palette::kLandmark, {{115, 55, 125, 65}}).inside, 6);  // estimates unchanged
+}
+
 TEST(OsmesaRenderer, HighYIsAtTheTopOfTheImage) {
   SKIP_WITHOUT_RENDERER();
   OsmesaRenderer renderer;

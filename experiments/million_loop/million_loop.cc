@@ -134,6 +134,7 @@ Result Run(const Options& o) {
   std::optional<WorldRecorder> recorder;
   if (o.ceres_check) recorder.emplace();
   StartStory start(world);  // the start story's map, for the before/after snapshots
+  MapMoment before;         // with the check: the whole map at the before snapshot
   LevelFrames frames(o.frames, world, ProvenanceText(out["provenance"]));
 
   const bool tty = isatty(STDERR_FILENO) != 0;
@@ -198,7 +199,10 @@ Result Run(const Options& o) {
     const bool closes = gap > o.loop_gap;
     if (closes && (events.empty() || t - events.back().last_step > 1000 || ms.level != events.back().level)) {
       events.push_back({t, t, ms.level, gap, 0, 0, t});
-      if (ms.level == start.level()) start.TakeBefore(driver, t);
+      if (ms.level == start.level()) {
+        start.TakeBefore(driver, t);
+        if (recorder) before = TakeMapMoment(driver, t, world.stats().landmarks);
+      }
     } else if (closes) {
       events.back().last_step = t;
       events.back().max_gap = std::max(events.back().max_gap, gap);
@@ -336,13 +340,14 @@ Result Run(const Options& o) {
   out["blocks"] = rows;
   out["full_estimates"] = full_estimates;
   out["memory_walks"] = walks;
-  start.Write(o.out_dir, &out);
 
   Result result;
   if (recorder) {
-    const CheckResult check = CheckAgainstCeres(driver, std::move(*recorder), world, o);
+    CheckResult check =
+        CheckAgainstCeres(driver, *recorder, world, o, before, start.before_ids(), start.after_ids());
     out["ceres_check"] = check.json;
     result.check_passed = check.passed;
+    start.SetChecks(std::move(check.before), std::move(check.after));
   } else {
     out["quality"] = {
         {"skipped",
@@ -350,6 +355,7 @@ Result Run(const Options& o) {
          "the map quality of the largest million worlds a batch solve takes is the complexity sweep's, "
          "results/complexity)"}};
   }
+  start.Write(o.out_dir, &out);
   std::ofstream(o.out_dir + "/million_loop.json") << out.dump() << "\n";
   std::filesystem::remove(o.out_dir + "/million_loop.partial.json");
 

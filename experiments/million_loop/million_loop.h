@@ -38,7 +38,8 @@ struct Options {
   // optimum_fraction x that of dead reckoning (the treemap keeps each leaf's first linearisation, so with
   // run F's heading drift between revisits it is metres, not millimetres, from the optimum; reported).
   // The check also judges the treemap's map and dead reckoning's against the optimum (Delta chi2, per dof,
-  // aligned RMS: "ceres_check"/"quality"); without it the JSON's "quality" says why there is none.
+  // aligned RMS: "ceres_check"/"quality"), and the start story's snapshots against the optimum of the data
+  // seen by then ("ceres_check"/"start_story"); without it the JSON's "quality" says why there is none.
   bool ceres_check = false;
   double linear_tolerance = 1e-5;  // m, max abs landmark difference (normal equations over ~10 km of path)
   double optimum_fraction = 0.5;
@@ -64,7 +65,9 @@ struct Result {
 //                      final one named with its time), totals, and (ceres_check) the comparison with Ceres.
 //   million_loop.partial.json  the same so far, every checkpoint_seconds during the run ("partial": true).
 //   start_{before,after}.{json,png}  the start story's landmark estimates beside their truth just before
-//                      the final loop closes and after the run, drawn over the floor plan (figure (c)).
+//                      the final loop closes and after the run, drawn over the floor plan; with ceres_check
+//                      also against the optimum of the data seen by then and of all the data (figure (c),
+//                      from the quick world).
 // Throws std::invalid_argument on invalid options, std::runtime_error on I/O errors.
 Result Run(const Options& options);
 

@@ -75,7 +75,10 @@ std::vector<Row> LegendRows(const MapScene& s, const DrawMapOptions& o) {
   add(s.truth_trajectory.size() > 1, "true trajectory", palette::kTruthTrajectory, false);
   add(s.trajectory.size() > 1, "trajectory", palette::kTrajectory, false);
   add(!s.ellipses.empty(), "covariance ellipses", palette::kEllipse, false);
-  add(!s.landmarks_truth.empty(), "landmark truth", palette::kLandmarkTruth, true);
+  const bool optimum = !s.landmarks_optimum.empty();
+  add(!s.landmarks_truth.empty(), "landmark truth",
+      optimum ? palette::kLandmarkTruthLight : palette::kLandmarkTruth, true);
+  add(optimum, "landmark optimum", palette::kLandmarkOptimum, true);
   add(!s.landmarks.empty(), "landmark estimates", palette::kLandmark, true);
   for (const auto& [name, colour] : o.extra_legend) rows.push_back({name, colour, true});
   return rows;

@@ -64,12 +64,13 @@ std::map<std::string, std::string> MapLegend::TextChunks() const {
   text["WorldBounds"] = "x " + Number(world.min_x) + " .. " + Number(world.max_x) + ", y " +
                         Number(world.min_y) + " .. " + Number(world.max_y) + " m; " +
                         Number(metres_per_pixel) + " m per pixel";
-  text["Legend"] = "walls " + Hex(palette::kWall) + ", doors " + Hex(palette::kDoor) + ", odometry edges " +
-                   Hex(palette::kOdometry) + ", loop closures " + Hex(palette::kLoopClosure) +
-                   ", true trajectory " + Hex(palette::kTruthTrajectory) + ", trajectory " +
-                   Hex(palette::kTrajectory) + ", ellipses " + Hex(palette::kEllipse) + ", landmark truth " +
-                   Hex(palette::kLandmarkTruth) + ", landmark estimates " + Hex(palette::kLandmark) +
-                   ", scale bar " + Hex(palette::kScaleBar);
+  text["Legend"] =
+      "walls " + Hex(palette::kWall) + ", doors " + Hex(palette::kDoor) + ", odometry edges " +
+      Hex(palette::kOdometry) + ", loop closures " + Hex(palette::kLoopClosure) + ", true trajectory " +
+      Hex(palette::kTruthTrajectory) + ", trajectory " + Hex(palette::kTrajectory) + ", ellipses " +
+      Hex(palette::kEllipse) + ", landmark truth " + Hex(palette::kLandmarkTruth) + ", landmark estimates " +
+      Hex(palette::kLandmark) + ", scale bar " + Hex(palette::kScaleBar) + ", landmark optimum " +
+      Hex(palette::kLandmarkOptimum) + " (the truth then " + Hex(palette::kLandmarkTruthLight) + ")";
   return text;
 }
 
@@ -79,8 +80,8 @@ Bounds SceneBounds(const MapScene& scene) {
   ExtendSegments(scene.doors, &b);
   ExtendSegments(scene.odometry_edges, &b);
   ExtendSegments(scene.loop_closures, &b);
-  for (const auto* points :
-       {&scene.landmarks, &scene.landmarks_truth, &scene.trajectory, &scene.truth_trajectory})
+  for (const auto* points : {&scene.landmarks, &scene.landmarks_truth, &scene.landmarks_optimum,
+                             &scene.trajectory, &scene.truth_trajectory})
     for (const Vector2& p : *points) b.Extend(p);
   for (const CovarianceEllipse& e : scene.ellipses) b.Extend(e.centre);
   return b;
@@ -101,7 +102,11 @@ Image DrawMap(const MapScene& scene, Renderer& r, const DrawMapOptions& o, MapLe
     r.DrawLines(Polyline(scene.truth_trajectory), palette::kTruthTrajectory, 1.5f * k);
   if (scene.trajectory.size() > 1) r.DrawLines(Polyline(scene.trajectory), palette::kTrajectory, 1.5f * k);
   if (!scene.ellipses.empty()) r.DrawEllipses(scene.ellipses, palette::kEllipse, 1.0f * k, o.ellipse_sigma);
-  if (!scene.landmarks_truth.empty()) r.DrawPoints(scene.landmarks_truth, palette::kLandmarkTruth, 5.0f * k);
+  const bool optimum = !scene.landmarks_optimum.empty();
+  if (!scene.landmarks_truth.empty())
+    r.DrawPoints(scene.landmarks_truth, optimum ? palette::kLandmarkTruthLight : palette::kLandmarkTruth,
+                 5.0f * k);
+  if (optimum) r.DrawPoints(scene.landmarks_optimum, palette::kLandmarkOptimum, 5.0f * k);
   if (!scene.landmarks.empty()) r.DrawPoints(scene.landmarks, palette::kLandmark, 4.0f * k);
 
   double bar = 0;

@@ -58,7 +58,7 @@ void PosesFromLandmarks(const std::vector<Vector2>& landmarks, Problem2D* p) {
 }  // namespace
 
 Problem2D ProfilePoses(const Problem2D& problem, const std::vector<Vector2>& landmarks, int max_iterations,
-                       GroundTruthRun* run) {
+                       GroundTruthRun* run, const std::vector<int>* held) {
   if (landmarks.size() != problem.points.size())
     throw std::invalid_argument(problem.source + ": " + std::to_string(landmarks.size()) +
                                 " landmark estimates for " + std::to_string(problem.points.size()) +
@@ -68,7 +68,13 @@ Problem2D ProfilePoses(const Problem2D& problem, const std::vector<Vector2>& lan
   p.fixed_points.clear();
   for (size_t j = 0; j < landmarks.size(); ++j) {
     p.points[j].estimate = landmarks[j];
-    p.fixed_points.push_back(static_cast<int>(j));  // with points fixed, no pose is (GaugePoses)
+    if (!held) p.fixed_points.push_back(static_cast<int>(j));  // with points fixed, no pose is (GaugePoses)
+  }
+  for (int j : held ? *held : std::vector<int>{}) {
+    if (j < 0 || j >= static_cast<int>(landmarks.size()))
+      throw std::invalid_argument(problem.source + ": held landmark " + std::to_string(j) + " of " +
+                                  std::to_string(landmarks.size()));
+    p.fixed_points.push_back(j);
   }
   PosesFromLandmarks(landmarks, &p);
   GroundTruthOptions g;

@@ -27,6 +27,8 @@ inline constexpr Colour kTruthTrajectory{152, 223, 138, 255};
 inline constexpr Colour kTrajectory{31, 119, 180, 255};
 inline constexpr Colour kEllipse{148, 103, 189, 255};
 inline constexpr Colour kLandmarkTruth{44, 160, 44, 255};
+inline constexpr Colour kLandmarkTruthLight{190, 228, 180, 255};  // the truth behind an optimum
+inline constexpr Colour kLandmarkOptimum{23, 55, 148, 255};
 inline constexpr Colour kLandmark{214, 39, 40, 255};
 inline constexpr Colour kScaleBar{0, 0, 0, 255};
 }  // namespace palette
@@ -36,7 +38,10 @@ struct MapScene {
   std::vector<Segment> doors;
   std::vector<Vector2> landmarks;        // estimates
   std::vector<Vector2> landmarks_truth;  // ground truth (any order; not matched to the estimates)
-  std::vector<Vector2> trajectory;       // pose positions, in order
+  // A reference the estimates are judged against (e.g. the optimum of the same data), drawn between the
+  // truth and the estimates; when present, the truth is drawn lighter, as a backdrop.
+  std::vector<Vector2> landmarks_optimum;
+  std::vector<Vector2> trajectory;  // pose positions, in order
   std::vector<Vector2> truth_trajectory;
   std::vector<Segment> odometry_edges;
   std::vector<Segment> loop_closures;

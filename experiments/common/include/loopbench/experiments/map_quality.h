@@ -34,10 +34,12 @@ struct QualityCandidate {
 };
 
 // `problem` with its landmarks at `landmarks` and every pose re-estimated given them (no pose fixed; each
-// starts where its own measurements put it, or by odometry from the previous one). Throws
-// std::invalid_argument when the sizes differ.
+// starts where its own measurements put it, or by odometry from the previous one). With `held` (indices
+// into problem.points), only those landmarks are held; the others start at `landmarks` and are
+// re-estimated with the poses (a subset of the map judged on its own). Throws std::invalid_argument when
+// the sizes differ or an index is out of range.
 Problem2D ProfilePoses(const Problem2D& problem, const std::vector<Vector2>& landmarks, int max_iterations,
-                       GroundTruthRun* run);
+                       GroundTruthRun* run, const std::vector<int>* held = nullptr);
 
 // chi2 of `profiled` (ProfilePoses') against the optimum, dof_L = 2 n - 3, aligned landmark RMS.
 MapQuality LandmarkQuality(const Problem2D& profiled, const Problem2D& optimum, const Problem2D* truth);
