@@ -154,6 +154,8 @@ if(LOOPBENCH_BUILD_BENCHMARKS)
   set_tests_properties(BenchCompare.SelfTest PROPERTIES LABELS "integration;slow" TIMEOUT 900 RUN_SERIAL ON)
 endif()
 loopbench_test(treemap_structure_test)
+loopbench_test(chunked_vector_test)  # an internal header of core
+target_include_directories(chunked_vector_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 loopbench_test(treemap_laps_test loopbench::test_support)
 loopbench_test(treemap_storage_test loopbench::test_support)
 loopbench_test(treemap_relinearize_test)  # fluid relinearisation against Ceres' optimum

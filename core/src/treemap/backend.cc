@@ -91,7 +91,7 @@ void Treemap::Impl::Insert(int leaf_node) {
       sibling = nodes_[s.child[1]].leaf_count < nodes_[s.child[0]].leaf_count ? s.child[1] : s.child[0];
     }
   }
-  const int parent = NewNode();  // may reallocate nodes_: no references held across it
+  const int parent = NewNode();
   const int grand = nodes_[sibling].parent;
   nodes_[parent].parent = grand;
   nodes_[parent].child[0] = sibling;

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "loopbench/treemap/backend.h"
+#include "treemap/chunked_vector.h"
 
 namespace loopbench {
 
@@ -177,7 +178,7 @@ class Treemap::Impl {
   void EnsureVariable(int variable);
 
   TreemapOptions options_;
-  std::vector<Node> nodes_;
+  ChunkedVector<Node> nodes_;  // growing never moves a node
   std::vector<int> free_nodes_;
   int root_ = -1;
   int leaves_ = 0;
@@ -212,8 +213,7 @@ class Treemap::Impl {
   int scope_ = -1;           // during a KL run: its lca, above which bookkeeping is left alone
   std::int64_t list_updates_ = 0;
   double bookkeeping_spent_ = 0.0;  // modelled seconds of list recomputation since construction
-  std::int64_t kl_runs_ = 0, moves_ = 0, joins_ = 0, marginalized_ = 0, sparsified_ = 0,
-               splits_refused_ = 0;
+  std::int64_t kl_runs_ = 0, moves_ = 0, joins_ = 0, marginalized_ = 0, sparsified_ = 0, splits_refused_ = 0;
   std::int64_t qr_count_ = 0;
   std::int64_t back_substitutions_ = 0;
   TreemapWork work_;  // the clocked parts and the budgets; work() adds the counters

@@ -27,7 +27,8 @@ void Treemap::Impl::CountMemory(TreemapStats* s) const {
   std::size_t leaf = 0, conditional = 0, marginal = 0, spare = 0;
   // Every node record, live or free (a free one holds nothing beyond its record).
   std::size_t bookkeeping = sizeof(Treemap) + sizeof(Impl) + sizeof(Node) * nodes_.size();
-  for (const Node& n : nodes_) {
+  for (std::size_t i = 0; i < nodes_.size(); ++i) {
+    const Node& n = nodes_[i];
     // A released leaf (§1.13) holds only its variable list: a and b are empty, its rows are the factor's.
     leaf += sizeof(double) * static_cast<std::size_t>(n.leaf.a.size() + n.leaf.b.size()) +
             Bytes(n.leaf.variables);
@@ -39,8 +40,8 @@ void Treemap::Impl::CountMemory(TreemapStats* s) const {
   // Per variable, per leaf id, per free node.
   bookkeeping +=
       Bytes(total_) + Bytes(elim_node_) + Bytes(marginalizable_) + Bytes(leaf_node_) + Bytes(free_nodes_);
-  spare += Spare(nodes_) + Spare(total_) + Spare(elim_node_) + Spare(marginalizable_) + Spare(leaf_node_) +
-           Spare(free_nodes_);
+  spare += sizeof(Node) * (nodes_.capacity() - nodes_.size()) + Spare(total_) + Spare(elim_node_) +
+           Spare(marginalizable_) + Spare(leaf_node_) + Spare(free_nodes_);
   // Scratch, as allocated: the passes' and the optimiser's (its queue, saved lists, touched nodes).
   bookkeeping += Capacity(mark_) + sizeof(int) * queue_.size() + Capacity(touched_) +
                  sizeof(double) * static_cast<std::size_t>(scratch_.size()) + Capacity(scratch_eliminated_) +
