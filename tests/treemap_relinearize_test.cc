@@ -1,16 +1,19 @@
-// Treemap's fluid relinearisation (Slam2DOptions::relinearize_threshold, docs/treemap.md §1.11): on a loop
-// with a large heading bias in the odometry, the online map after the last step is Ceres' nonlinear optimum;
-// with the policy off (frozen linearisations outside the window) it is visibly not.
+// Treemap's fluid relinearisation (Slam2DOptions::relinearize_threshold and relinearize_error,
+// docs/treemap.md §1.11): on a loop with a large heading bias in the odometry, the online map after the last
+// step is Ceres' nonlinear optimum; with the policy off (frozen linearisations outside the window) it is
+// visibly not.
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "loopbench/ceres/ground_truth.h"
 #include "loopbench/geometry/angles.h"
 #include "loopbench/model/problem2d_builder.h"
+#include "loopbench/model/residuals.h"
 #include "loopbench/treemap/slam2d_driver.h"
 #include "test_problems.h"
 
@@ -74,11 +77,13 @@ struct PolicyRun {
 // Ceres' optimum. After the last step, at most `rounds` more policy rounds (what a step does: relinearise
 // the drifted leaves, Update, full estimate), no final batch passes. With `two_levels`, the second half of
 // the poses (and what they first see) is level 1, so the steps there estimate only level 1 and the window.
+// `error` > 0: the linearisation-error trigger (relinearize_error) instead of the threshold.
 PolicyRun Solve(const Problem2D& problem, const Problem2D& optimum, double threshold, int rounds,
-                bool two_levels = false, int max_leaves = 0) {
+                bool two_levels = false, int max_leaves = 0, double error = 0.0) {
   Slam2DOptions o;
   o.marginalize_poses = false;
   o.relinearize_threshold = threshold;
+  o.relinearize_error = error;
   o.relinearize_max_leaves = max_leaves;
   Slam2DDriver driver(o);
   for (Step step : RobotSteps(problem)) {
@@ -178,6 +183,118 @@ TEST(FluidRelinearisation, MaxLeavesBoundsTheWorkPerStep) {
               frozen.error, settled.error, settled.final_rounds);
 }
 
+TEST(FluidRelinearisation, ErrorTriggerReachesCeresOptimumOnABiasedLoop) {
+  const Problem2D problem = BiasedLoop();
+  GroundTruthOptions ceres;
+  ceres.function_tolerance = ceres.gradient_tolerance = ceres.parameter_tolerance = 0.0;
+  Problem2D optimum = problem;
+  SolveGroundTruth(ceres, &optimum);
+  const PolicyRun frozen = Solve(problem, optimum, 0.0, 0);
+  const PolicyRun fluid = Solve(problem, optimum, 0.0, 3, false, 0, 1e-24);
+  EXPECT_LT(fluid.error, 1e-6) << "frozen error " << frozen.error << ", final rounds " << fluid.final_rounds;
+  EXPECT_GT(fluid.stats.drift_relinearizations, 0);
+  EXPECT_EQ(fluid.stats.relinearizations - fluid.stats.drift_relinearizations, frozen.stats.relinearizations);
+  // A coarse bound on the error does less work and ends between the frozen map and the optimum.
+  const PolicyRun coarse = Solve(problem, optimum, 0.0, 0, false, 0, 1.0);
+  EXPECT_LT(coarse.stats.drift_relinearizations, fluid.stats.drift_relinearizations);
+  EXPECT_LT(coarse.error, frozen.error);
+  std::printf("error trigger 1e-24: %.3g after %d final rounds, %lld drift relinearisations; 1: %.3g, %lld\n",
+              fluid.error, fluid.final_rounds, static_cast<long long>(fluid.stats.drift_relinearizations),
+              coarse.error, static_cast<long long>(coarse.stats.drift_relinearizations));
+}
+
+// Three hand-made steps, every leaf frozen at its first linearisation (window 0): pose 1 with odometry and a
+// landmark, then pose 2 with odometry and a loop link to pose 0 that disagrees by 0.4 rad, so the estimate
+// moves away from the leaves' linearisation points.
+struct HandMade {
+  Slam2DDriver driver{[] {
+    Slam2DOptions o;
+    o.window = 0;
+    o.marginalize_poses = false;
+    return o;
+  }()};
+  SE2 z01{1.0, 0.2, 0.6}, z12{1.2, -0.1, 0.9}, z02{1.0, 1.9, 1.9};
+  Vector2 seen{2.0, 1.0};
+  Matrix3 edge_info;
+  Matrix2 obs_info;
+  SE2 x0_pose0, x0_pose1;  // leaf 1's linearisation point
+  Vector2 x0_landmark;
+
+  HandMade() {
+    edge_info << 50.0, 5.0, 0.0, 5.0, 40.0, 2.0, 0.0, 2.0, 200.0;
+    obs_info << 20.0, 3.0, 3.0, 10.0;
+    loopbench::Step s0;
+    s0.pose = 0;
+    s0.first_pose = SE2(0.5, -0.3, 0.2);
+    driver.Step(s0);
+    x0_pose0 = driver.PoseEstimate(0);
+    x0_pose1 = x0_pose0 * z01;
+    x0_landmark = TransformPoint(x0_pose1, seen);
+    loopbench::Step s1;
+    s1.pose = 1;
+    s1.links = {{0, 1, z01, edge_info, 0}};
+    s1.observations = {{1, 7, seen, obs_info, 0}};
+    driver.Step(s1);
+    loopbench::Step s2;
+    s2.pose = 2;
+    s2.links = {{1, 2, z12, edge_info, 0}, {0, 2, z02, edge_info, 0}};
+    driver.Step(s2);
+  }
+  int LeafOfLandmark() const {
+    for (int id : driver.treemap().LeafIds()) {
+      const std::vector<int>& v = driver.treemap().LeafVariables(id);
+      if (std::find(v.begin(), v.end(), driver.LandmarkVariable(7)) != v.end()) return id;
+    }
+    return -1;
+  }
+};
+
+// d^T Omega d with d = err(x) - err(x0) - J (x - x0), J by central differences of err at x0.
+template <int N, typename Err>
+double Excess(const Err& err, const Eigen::Matrix<double, N, 1>& x0, const Eigen::Matrix<double, N, 1>& x,
+              const auto& information) {
+  const auto e0 = err(x0);
+  auto d = (err(x) - e0).eval();
+  for (int k = 0; k < N; ++k) {
+    Eigen::Matrix<double, N, 1> step = Eigen::Matrix<double, N, 1>::Zero();
+    step[k] = 1e-6;
+    d -= (err(x0 + step) - err(x0 - step)) / 2e-6 * (x[k] - x0[k]);
+  }
+  return d.dot(information * d);
+}
+
+TEST(LinearizationError, MatchesAnIndependentEvaluationOfTheFrozenLeaf) {
+  HandMade h;
+  const int leaf = h.LeafOfLandmark();
+  ASSERT_GE(leaf, 0);
+  using V8 = Eigen::Matrix<double, 8, 1>;
+  auto pack = [](const SE2& a, const SE2& b, const Vector2& l) {
+    V8 v;
+    v << a.x(), a.y(), a.theta(), b.x(), b.y(), b.theta(), l.x(), l.y();
+    return v;
+  };
+  const V8 x0 = pack(h.x0_pose0, h.x0_pose1, h.x0_landmark);
+  const V8 x = pack(h.driver.PoseEstimate(0), h.driver.PoseEstimate(1), h.driver.LandmarkEstimate(7));
+  auto link = [&](const V8& v) { return PoseEdgeError(SE2(v[0], v[1], v[2]), SE2(v[3], v[4], v[5]), h.z01); };
+  auto observation = [&](const V8& v) {
+    return ObservationError(SE2(v[3], v[4], v[5]), Vector2(v[6], v[7]), h.seen);
+  };
+  const double expected = Excess<8>(link, x0, x, h.edge_info) + Excess<8>(observation, x0, x, h.obs_info);
+  EXPECT_GT(expected, 1e-3) << "the loop should move the leaf's variables";
+  EXPECT_NEAR(h.driver.LinearizationError(leaf), expected, 1e-6 * expected);
+  EXPECT_THROW(h.driver.LinearizationError(12345), std::out_of_range);
+  std::printf("leaf %d: e %.6g (independent %.6g)\n", leaf, h.driver.LinearizationError(leaf), expected);
+}
+
+TEST(LinearizationError, IsZeroRightAfterALinearisation) {
+  HandMade h;
+  double before = 0.0;
+  for (int id : h.driver.treemap().LeafIds()) before = std::max(before, h.driver.LinearizationError(id));
+  EXPECT_GT(before, 1e-3);
+  h.driver.RelinearizeAll();  // at the current estimate, which does not move before the check
+  for (int id : h.driver.treemap().LeafIds()) EXPECT_LT(h.driver.LinearizationError(id), 1e-20) << id;
+}
+
 TEST(FluidRelinearisation, RejectsANegativeThreshold) {
   Slam2DOptions o;
   o.relinearize_threshold = -1.0;
@@ -187,6 +304,22 @@ TEST(FluidRelinearisation, RejectsANegativeThreshold) {
   o.relinearize_threshold = 0.1;
   o.relinearize_max_leaves = -1;
   EXPECT_FALSE(o.IsValid(&why));
+}
+
+TEST(FluidRelinearisation, RejectsABadErrorBound) {
+  Slam2DOptions o;
+  std::string why;
+  o.relinearize_error = -1.0;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("relinearize_error"), std::string::npos) << why;
+  o.relinearize_error = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(o.IsValid(&why));
+  o.relinearize_error = 0.1;
+  EXPECT_TRUE(o.IsValid(&why)) << why;
+  o.relinearize_threshold = 0.1;  // the two triggers are exclusive
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("at most one"), std::string::npos) << why;
+  EXPECT_THROW(Slam2DDriver{o}, std::invalid_argument);
 }
 
 }  // namespace

@@ -117,6 +117,12 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   solve_cmd
+      ->add_option("--relinearize-error", solve.relinearize_error,
+                   "treemap: each step, relinearise leaves whose whitened linearisation error (squared, "
+                   "summed over their rows) passed this (0: off; not with --relinearize-threshold)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  solve_cmd
       ->add_option("--relinearize-max-leaves", solve.relinearize_max_leaves,
                    "treemap: at most this many of those a step, the most drifted first (0: no cap)")
       ->check(CLI::NonNegativeNumber)

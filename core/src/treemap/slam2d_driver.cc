@@ -38,6 +38,12 @@ bool Slam2DOptions::IsValid(std::string* error) const {
   if (!(relinearize_threshold >= 0.0) || !std::isfinite(relinearize_threshold)) {
     return fail("relinearize_threshold must be finite and >= 0");
   }
+  if (!(relinearize_error >= 0.0) || !std::isfinite(relinearize_error)) {
+    return fail("relinearize_error must be finite and >= 0");
+  }
+  if (relinearize_threshold > 0 && relinearize_error > 0) {
+    return fail("set at most one of relinearize_threshold and relinearize_error");
+  }
   if (relinearize_max_leaves < 0) return fail("relinearize_max_leaves must be >= 0");
   if (!first_pose_covariance.allFinite() ||
       !first_pose_covariance.isApprox(first_pose_covariance.transpose(), 1e-12) ||
@@ -156,7 +162,7 @@ const Slam2DStepRecord& Slam2DDriver::Step(const loopbench::Step& step) {
 
   RawLeaf raw{step.pose, counts_.steps == 0, step.first_pose, step.links, step.observations, {}, {}};
   const int id = treemap_.AddLeaf(Relinearize(&raw), options_.window == 0);
-  if (options_.relinearize_threshold > 0 && (options_.window > 0 || options_.keep_measurements)) {
+  if (options_.fluid() && (options_.window > 0 || options_.keep_measurements)) {
     for (int v : raw.variables) {
       const int owner = owner_[static_cast<size_t>(v)];
       GrowTo(&owner_leaves_, owner, std::vector<int>{});
@@ -189,7 +195,7 @@ const Slam2DStepRecord& Slam2DDriver::Step(const loopbench::Step& step) {
     treemap_.UpdateLeaf(leaf_id, Relinearize(&raw_.at(leaf_id)));
     ++counts_.relinearizations;
   }
-  const int drifted = options_.relinearize_threshold > 0 ? RelinearizeDrifted() : 0;
+  const int drifted = options_.fluid() ? RelinearizeDrifted() : 0;
   const Clock::time_point t2 = Clock::now();
   treemap_.Update();
   const Clock::time_point t3 = Clock::now();
@@ -252,7 +258,7 @@ TreemapLeaf Slam2DDriver::Linearize(const RawLeaf& raw) const {
 
 TreemapLeaf Slam2DDriver::Relinearize(RawLeaf* raw) {
   TreemapLeaf leaf = Linearize(*raw);
-  if (options_.relinearize_threshold > 0) {
+  if (options_.fluid()) {
     raw->variables = leaf.variables;
     raw->point.resize(leaf.variables.size());
     for (size_t i = 0; i < leaf.variables.size(); ++i) {
@@ -270,21 +276,48 @@ double Slam2DDriver::Drift(const RawLeaf& raw) const {
   return drift;
 }
 
+double Slam2DDriver::LinearizationError(int leaf_id, const RawLeaf& raw) const {
+  // The frozen rows are A x - b = r(x0) + J (x - x0); rows rebuilt at x give r(x) = A' x - b' (linearize.h).
+  const TreemapLeaf& frozen = treemap_.leaf(leaf_id);
+  const TreemapLeaf now = Linearize(raw);
+  if (now.variables != frozen.variables || now.a.rows() != frozen.a.rows()) {
+    throw std::logic_error("Slam2DDriver: leaf " + std::to_string(leaf_id) + " no longer matches its rows");
+  }
+  Eigen::VectorXd x(static_cast<Eigen::Index>(now.variables.size()));
+  for (size_t i = 0; i < now.variables.size(); ++i) {
+    x[static_cast<Eigen::Index>(i)] = estimate_[static_cast<size_t>(now.variables[i])];
+  }
+  return ((now.a - frozen.a) * x - (now.b - frozen.b)).squaredNorm();
+}
+
+double Slam2DDriver::LinearizationError(int leaf_id) const {
+  const auto it = raw_.find(leaf_id);
+  if (it == raw_.end() || !treemap_.HasLeaf(leaf_id)) {
+    throw std::out_of_range("Slam2DDriver: no held measurements for leaf " + std::to_string(leaf_id));
+  }
+  return LinearizationError(leaf_id, it->second);
+}
+
 void Slam2DDriver::NoteRefreshed(const std::vector<int>& variables) {
-  if (options_.relinearize_threshold > 0 && !refreshed_all_) {
+  if (options_.fluid() && !refreshed_all_) {
     refreshed_.insert(refreshed_.end(), variables.begin(), variables.end());
   }
 }
 
 int Slam2DDriver::RelinearizeDrifted() {
-  if (options_.relinearize_threshold <= 0) return 0;
+  if (!options_.fluid()) return 0;
   // Candidates: the held leaves using a refreshed variable (every held leaf after a full estimate), and those
   // a cap left over. Joined leaves are skipped (they wait for ForgetJoinedLeaves).
-  std::vector<std::pair<double, int>> drifted;  // (drift, leaf id)
+  std::vector<std::pair<double, int>> drifted;  // (drift or linearisation error, leaf id)
   auto consider = [&](int id, const RawLeaf& raw) {
     if (!treemap_.HasLeaf(id)) return;
     const double drift = Drift(raw);
-    if (drift > options_.relinearize_threshold) drifted.emplace_back(drift, id);
+    if (options_.relinearize_threshold > 0) {
+      if (drift > options_.relinearize_threshold) drifted.emplace_back(drift, id);
+    } else if (drift > 0) {  // unmoved: the rows are those of the current estimate, e = 0
+      const double error = LinearizationError(id, raw);
+      if (error > options_.relinearize_error) drifted.emplace_back(error, id);
+    }
   };
   if (refreshed_all_) {
     for (const auto& [id, raw] : raw_) consider(id, raw);
@@ -386,7 +419,7 @@ int Slam2DDriver::EstimateAll() {
     estimate_[static_cast<size_t>(v)] = x[v];
     ++count;
   }
-  if (options_.relinearize_threshold > 0) {
+  if (options_.fluid()) {
     refreshed_all_ = true;
     refreshed_.clear();
   }

@@ -73,6 +73,7 @@ nlohmann::json ToJson(const TreemapSolveOptions& o) {
       {"step_estimate", d.step_estimate == Slam2DOptions::StepEstimate::kLevel ? "level" : "window"},
       {"keep_measurements", d.keep_measurements},
       {"relinearize_threshold", d.relinearize_threshold},
+      {"relinearize_error", d.relinearize_error},
       {"relinearize_max_leaves", d.relinearize_max_leaves},
       {"final_relinearizations", o.final_relinearizations},
       {"convergence_tolerance", o.convergence_tolerance}};

@@ -49,8 +49,14 @@ struct Slam2DOptions {
   // measurements are still held and one of whose variables' estimate (refreshed by the last estimate) is
   // more than this (m or rad) from that leaf's linearisation point is relinearised at the current estimate.
   double relinearize_threshold = 0.0;
-  // At most this many such leaves a step, the most drifted first; the rest wait for the next (0: no cap).
+  // The same round triggered by the leaf's linearisation error instead (0 = off; at most one of the two may
+  // be set): a held leaf using a refreshed variable is relinearised when LinearizationError() > this, the
+  // squared whitened distance between its measurements' residuals and the frozen linear model of them.
+  double relinearize_error = 0.0;
+  // At most this many such leaves a step, the most drifted (or erroneous) first; the rest wait for the next
+  // (0: no cap).
   int relinearize_max_leaves = 0;
+  bool fluid() const { return relinearize_threshold > 0 || relinearize_error > 0; }
   // Record the backend's tree statistics (height, largest node, memory, worst-case cost) after every step.
   // Costs a walk over the tree, outside the timed parts: O(n) per step, so off for the million-landmark run.
   bool record_tree_stats = true;
@@ -70,7 +76,7 @@ struct Slam2DStepRecord {
   int estimated_variables = 0;     // scalar variables the step's estimate computed
   double bookkeeping_seconds = 0;  // linearising the new leaf, AddLeaf, Optimize (incl. sparsification)
   double relinearize_seconds = 0;  // UpdateLeaf on the window and on drifted leaves
-  int drift_relinearized = 0;      // leaves outside the window relinearised by relinearize_threshold
+  int drift_relinearized = 0;      // leaves outside the window relinearised by the fluid policy
   double update_seconds = 0;       // Treemap::Update (the QRs)
   double estimate_seconds = 0;     // Treemap::Estimate (back-substitution)
   TreemapWork work;                // the backend's parts of bookkeeping_seconds in this step
@@ -92,7 +98,7 @@ struct Slam2DStats {
   int links = 0;
   int observations = 0;
   std::int64_t relinearizations = 0;        // UpdateLeaf calls
-  std::int64_t drift_relinearizations = 0;  // of which by relinearize_threshold
+  std::int64_t drift_relinearizations = 0;  // of which by the fluid policy (threshold or error)
   int dropped_poses = 0;                    // no leaf uses them any more (marginalised or sparsified)
   int sparsified_poses = 0;
   TreemapStats backend;
@@ -122,11 +128,17 @@ class Slam2DDriver {
   // inside the window or keep_measurements) is relinearised at the current estimates. Call EstimateAll()
   // before (so that the linearisation point is the current full estimate) and after. Returns the count.
   int RelinearizeAll();
-  // The fluid policy's round (Step() runs it when relinearize_threshold > 0): every leaf whose raw
-  // measurements are still held and that uses a variable refreshed by an estimate since the last round whose
-  // estimate is more than relinearize_threshold from the leaf's linearisation point is relinearised at the
-  // current estimate. Call Treemap::Update() and an estimate after it. Returns the count.
+  // The fluid policy's round (Step() runs it when options().fluid()): every leaf whose raw measurements are
+  // still held and that uses a variable refreshed by an estimate since the last round whose estimate is more
+  // than relinearize_threshold from the leaf's linearisation point (or whose LinearizationError() exceeds
+  // relinearize_error) is relinearised at the current estimate. Call Treemap::Update() and an estimate after
+  // it. Returns the count.
   int RelinearizeDrifted();
+  // e(x) = || r(x) - (r(x0) + J (x - x0)) ||^2 over the leaf's whitened rows at the current estimates x: r
+  // the whitened residual of its raw measurements, x0 and J the point and Jacobian its rows were built at
+  // (so r(x0) + J (x - x0) = A x - b). 0 right after a (re)linearisation. Throws std::out_of_range unless
+  // the leaf is live and its raw measurements are held.
+  double LinearizationError(int leaf_id) const;
 
   // The sparsification rule (§1.10) for one pose: still represented, at least sparsification_distance of
   // odometric path behind the newest pose, every leaf using it outside the window, and every pair of those
@@ -162,7 +174,7 @@ class Slam2DDriver {
     SE2 prior_mean;
     std::vector<PoseEdge> links;
     std::vector<Observation> observations;
-    // Linearisation point (relinearize_threshold > 0 only): the leaf's variables and their estimates then.
+    // Linearisation point (options().fluid() only): the leaf's variables and their estimates then.
     std::vector<int> variables;
     std::vector<double> point;
   };
@@ -174,6 +186,7 @@ class Slam2DDriver {
   TreemapLeaf Linearize(const RawLeaf& raw) const;
   TreemapLeaf Relinearize(RawLeaf* raw);   // Linearize, recording the point when the policy is on
   double Drift(const RawLeaf& raw) const;  // largest |estimate - linearisation point| over its variables
+  double LinearizationError(int leaf_id, const RawLeaf& raw) const;
   void NoteRefreshed(const std::vector<int>& variables);
   std::vector<int> WindowVariables() const;
   int StepEstimate(int level);
@@ -194,11 +207,11 @@ class Slam2DDriver {
   std::map<int, std::vector<int>> level_vars_;  // level -> scalar ids (pruned of dropped ones lazily)
   std::unordered_map<int, RawLeaf> raw_;        // leaf id -> measurements
   std::deque<int> window_;                      // leaf ids, oldest first
-  // relinearize_threshold > 0 only: owner id -> leaf ids with raw measurements (pruned lazily), and the
+  // options().fluid() only: owner id -> leaf ids with raw measurements (pruned lazily), and the
   // variables estimated since the last RelinearizeDrifted (all of them after a full estimate).
   std::vector<std::vector<int>> owner_leaves_;
   std::vector<int> refreshed_;
-  std::vector<int> pending_;  // drifted leaves left over by relinearize_max_leaves
+  std::vector<int> pending_;  // drifted (or erroneous) leaves left over by relinearize_max_leaves
   bool refreshed_all_ = false;
   int last_pose_ = -1;
   int next_var_ = 0;
