@@ -223,14 +223,10 @@ TEST(Cli, TreemapSolveWritesTheReportKeysAndAPerStepTrace) {
   EXPECT_EQ(RunCli("solve --engine treemap --iterations 3 --in " + world).exit_code, 2);
   EXPECT_EQ(RunCli("solve --engine treemap --init odometry --in " + world).exit_code, 2);
   EXPECT_EQ(RunCli("solve --engine sgd --window 2 --in " + world).exit_code, 2);
-  // A negative linearisation-error bound, or both fluid triggers at once, are usage errors that say why.
+  // A negative linearisation-error bound is a usage error that says which option.
   const Result negative = RunCli("solve --engine treemap --relinearize-error -1 --in " + world);
   EXPECT_EQ(negative.exit_code, 2);
   EXPECT_NE(negative.err.find("relinearize-error"), std::string::npos) << negative.err;
-  const Result both =
-      RunCli("solve --engine treemap --relinearize-error 1 --relinearize-threshold 1 --in " + world);
-  EXPECT_EQ(both.exit_code, 2);
-  EXPECT_NE(both.err.find("at most one"), std::string::npos) << both.err;
   // --storage float reaches the backend: the report echoes it and counts the factors in float.
   const std::string float_report = Temp("float_report.json");
   ASSERT_EQ(RunCli("solve --engine treemap --relinearize 2 --storage float --in " + world + " --report " +

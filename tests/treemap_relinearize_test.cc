@@ -201,6 +201,13 @@ TEST(FluidRelinearisation, ErrorTriggerReachesCeresOptimumOnABiasedLoop) {
   std::printf("error trigger 1e-24: %.3g after %d final rounds, %lld drift relinearisations; 1: %.3g, %lld\n",
               fluid.error, fluid.final_rounds, static_cast<long long>(fluid.stats.drift_relinearizations),
               coarse.error, static_cast<long long>(coarse.stats.drift_relinearizations));
+  // Checks spaced by 0.05 m/rad of movement: a leaf is not relinearised before its variables moved that
+  // far, so the map ends further from the optimum than with a check on every move, but well short of frozen.
+  const PolicyRun spaced = Solve(problem, optimum, 0.05, 3, false, 0, 1e-24);
+  EXPECT_LE(spaced.stats.drift_relinearizations, fluid.stats.drift_relinearizations);
+  EXPECT_LT(spaced.error, 0.1 * frozen.error);
+  std::printf("checks spaced by 0.05: %.3g, %lld drift relinearisations\n", spaced.error,
+              static_cast<long long>(spaced.stats.drift_relinearizations));
 }
 
 // Three hand-made steps, every leaf frozen at its first linearisation (window 0): pose 1 with odometry and a
@@ -314,12 +321,10 @@ TEST(FluidRelinearisation, RejectsABadErrorBound) {
   EXPECT_NE(why.find("relinearize_error"), std::string::npos) << why;
   o.relinearize_error = std::numeric_limits<double>::infinity();
   EXPECT_FALSE(o.IsValid(&why));
-  o.relinearize_error = 0.1;
-  EXPECT_TRUE(o.IsValid(&why)) << why;
-  o.relinearize_threshold = 0.1;  // the two triggers are exclusive
-  EXPECT_FALSE(o.IsValid(&why));
-  EXPECT_NE(why.find("at most one"), std::string::npos) << why;
   EXPECT_THROW(Slam2DDriver{o}, std::invalid_argument);
+  o.relinearize_error = 0.1;
+  o.relinearize_threshold = 0.1;  // with an error bound, the threshold spaces the checks
+  EXPECT_TRUE(o.IsValid(&why)) << why;
 }
 
 }  // namespace

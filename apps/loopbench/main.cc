@@ -117,9 +117,10 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   solve_cmd
-      ->add_option("--relinearize-error", solve.relinearize_error,
-                   "treemap: each step, relinearise leaves whose whitened linearisation error (squared, "
-                   "summed over their rows) passed this (0: off; not with --relinearize-threshold)")
+      ->add_option(
+          "--relinearize-error", solve.relinearize_error,
+          "treemap: each step, relinearise leaves whose whitened linearisation error (squared, "
+          "summed over their rows) passed this (0: off); --relinearize-threshold then spaces the checks")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   solve_cmd

@@ -41,9 +41,6 @@ bool Slam2DOptions::IsValid(std::string* error) const {
   if (!(relinearize_error >= 0.0) || !std::isfinite(relinearize_error)) {
     return fail("relinearize_error must be finite and >= 0");
   }
-  if (relinearize_threshold > 0 && relinearize_error > 0) {
-    return fail("set at most one of relinearize_threshold and relinearize_error");
-  }
   if (relinearize_max_leaves < 0) return fail("relinearize_max_leaves must be >= 0");
   if (!first_pose_covariance.allFinite() ||
       !first_pose_covariance.isApprox(first_pose_covariance.transpose(), 1e-12) ||
@@ -160,7 +157,7 @@ const Slam2DStepRecord& Slam2DDriver::Step(const loopbench::Step& step) {
     estimate_[lv + 1] = l.y();
   }
 
-  RawLeaf raw{step.pose, counts_.steps == 0, step.first_pose, step.links, step.observations, {}, {}};
+  RawLeaf raw{step.pose, counts_.steps == 0, step.first_pose, step.links, step.observations, {}, {}, {}};
   const int id = treemap_.AddLeaf(Relinearize(&raw), options_.window == 0);
   if (options_.fluid() && (options_.window > 0 || options_.keep_measurements)) {
     for (int v : raw.variables) {
@@ -264,14 +261,15 @@ TreemapLeaf Slam2DDriver::Relinearize(RawLeaf* raw) {
     for (size_t i = 0; i < leaf.variables.size(); ++i) {
       raw->point[i] = estimate_[static_cast<size_t>(leaf.variables[i])];
     }
+    if (options_.relinearize_error > 0) raw->checked = raw->point;
   }
   return leaf;
 }
 
-double Slam2DDriver::Drift(const RawLeaf& raw) const {
+double Slam2DDriver::Drift(const RawLeaf& raw, const std::vector<double>& from) const {
   double drift = 0.0;
   for (size_t i = 0; i < raw.variables.size(); ++i) {
-    drift = std::max(drift, std::abs(estimate_[static_cast<size_t>(raw.variables[i])] - raw.point[i]));
+    drift = std::max(drift, std::abs(estimate_[static_cast<size_t>(raw.variables[i])] - from[i]));
   }
   return drift;
 }
@@ -309,18 +307,27 @@ int Slam2DDriver::RelinearizeDrifted() {
   // Candidates: the held leaves using a refreshed variable (every held leaf after a full estimate), and those
   // a cap left over. Joined leaves are skipped (they wait for ForgetJoinedLeaves).
   std::vector<std::pair<double, int>> drifted;  // (drift or linearisation error, leaf id)
-  auto consider = [&](int id, const RawLeaf& raw) {
+  auto consider = [&](int id, RawLeaf& raw) {
     if (!treemap_.HasLeaf(id)) return;
-    const double drift = Drift(raw);
-    if (options_.relinearize_threshold > 0) {
+    if (options_.relinearize_error <= 0) {
+      const double drift = Drift(raw, raw.point);
       if (drift > options_.relinearize_threshold) drifted.emplace_back(drift, id);
-    } else if (drift > 0) {  // unmoved: the rows are those of the current estimate, e = 0
-      const double error = LinearizationError(id, raw);
-      if (error > options_.relinearize_error) drifted.emplace_back(error, id);
+      return;
+    }
+    // The error is checked once the variables moved more than relinearize_threshold since its last check
+    // (any move when 0); unmoved, the rows are still those of the last check.
+    if (!(Drift(raw, raw.checked) > options_.relinearize_threshold)) return;
+    const double error = LinearizationError(id, raw);
+    if (error > options_.relinearize_error) {
+      drifted.emplace_back(error, id);
+    } else {
+      for (size_t i = 0; i < raw.variables.size(); ++i) {
+        raw.checked[i] = estimate_[static_cast<size_t>(raw.variables[i])];
+      }
     }
   };
   if (refreshed_all_) {
-    for (const auto& [id, raw] : raw_) consider(id, raw);
+    for (auto& [id, raw] : raw_) consider(id, raw);
   } else {
     std::vector<int> owners;
     owners.reserve(refreshed_.size());

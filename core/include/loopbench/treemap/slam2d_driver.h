@@ -49,9 +49,11 @@ struct Slam2DOptions {
   // measurements are still held and one of whose variables' estimate (refreshed by the last estimate) is
   // more than this (m or rad) from that leaf's linearisation point is relinearised at the current estimate.
   double relinearize_threshold = 0.0;
-  // The same round triggered by the leaf's linearisation error instead (0 = off; at most one of the two may
-  // be set): a held leaf using a refreshed variable is relinearised when LinearizationError() > this, the
-  // squared whitened distance between its measurements' residuals and the frozen linear model of them.
+  // The same round triggered by the leaf's linearisation error instead (0 = off): a held leaf using a
+  // refreshed variable is relinearised when LinearizationError() > this, the squared whitened distance
+  // between its measurements' residuals and the frozen linear model of them. relinearize_threshold then
+  // only spaces the checks: a leaf's error is evaluated once its variables moved more than that (m or rad)
+  // since its last check or linearisation (0: whenever they moved).
   double relinearize_error = 0.0;
   // At most this many such leaves a step, the most drifted (or erroneous) first; the rest wait for the next
   // (0: no cap).
@@ -130,9 +132,9 @@ class Slam2DDriver {
   int RelinearizeAll();
   // The fluid policy's round (Step() runs it when options().fluid()): every leaf whose raw measurements are
   // still held and that uses a variable refreshed by an estimate since the last round whose estimate is more
-  // than relinearize_threshold from the leaf's linearisation point (or whose LinearizationError() exceeds
-  // relinearize_error) is relinearised at the current estimate. Call Treemap::Update() and an estimate after
-  // it. Returns the count.
+  // than relinearize_threshold from the leaf's linearisation point (or, with relinearize_error, whose
+  // LinearizationError() exceeds it) is relinearised at the current estimate. Call Treemap::Update() and an
+  // estimate after it. Returns the count.
   int RelinearizeDrifted();
   // e(x) = || r(x) - (r(x0) + J (x - x0)) ||^2 over the leaf's whitened rows at the current estimates x: r
   // the whitened residual of its raw measurements, x0 and J the point and Jacobian its rows were built at
@@ -177,6 +179,7 @@ class Slam2DDriver {
     // Linearisation point (options().fluid() only): the leaf's variables and their estimates then.
     std::vector<int> variables;
     std::vector<double> point;
+    std::vector<double> checked;  // relinearize_error > 0: the estimates when the error was last checked
   };
 
   void CheckStep(const loopbench::Step& step) const;
@@ -184,8 +187,9 @@ class Slam2DDriver {
   SE2 PoseAt(int pose) const;  // current stored estimate
   Vector2 LandmarkAt(int landmark) const;
   TreemapLeaf Linearize(const RawLeaf& raw) const;
-  TreemapLeaf Relinearize(RawLeaf* raw);   // Linearize, recording the point when the policy is on
-  double Drift(const RawLeaf& raw) const;  // largest |estimate - linearisation point| over its variables
+  TreemapLeaf Relinearize(RawLeaf* raw);  // Linearize, recording the point when the policy is on
+  // Largest |estimate - from| over the leaf's variables (from: its linearisation point or last check).
+  double Drift(const RawLeaf& raw, const std::vector<double>& from) const;
   double LinearizationError(int leaf_id, const RawLeaf& raw) const;
   void NoteRefreshed(const std::vector<int>& variables);
   std::vector<int> WindowVariables() const;
