@@ -29,6 +29,7 @@ add_library(loopbench_core STATIC
   src/treemap/backend_optimize.cc
   src/treemap/backend_join.cc
   src/treemap/backend_join_search.cc
+  src/treemap/rotate_leaf.cc
   src/treemap/backend_memory.cc
   src/treemap/cost_model.cc
   src/treemap/linearize.cc

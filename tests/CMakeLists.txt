@@ -156,6 +156,8 @@ endif()
 loopbench_test(treemap_structure_test)
 loopbench_test(chunked_vector_test)  # an internal header of core
 target_include_directories(chunked_vector_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
+loopbench_test(rotate_leaf_test)  # an internal header of core
+target_include_directories(rotate_leaf_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 loopbench_test(treemap_laps_test loopbench::test_support)
 loopbench_test(treemap_storage_test loopbench::test_support)
 loopbench_test(treemap_relinearize_test)  # fluid relinearisation against Ceres' optimum
