@@ -34,6 +34,7 @@ add_library(loopbench_core STATIC
   src/treemap/cost_model.cc
   src/treemap/linearize.cc
   src/treemap/slam2d_driver.cc
+  src/treemap/slam2d_rotation.cc
   src/treemap/solve.cc
   src/treemap/solve_json.cc
   src/ekf/ekf_slam2d.cc

@@ -161,6 +161,7 @@ target_include_directories(rotate_leaf_test PRIVATE ${PROJECT_SOURCE_DIR}/core/s
 loopbench_test(treemap_laps_test loopbench::test_support)
 loopbench_test(treemap_storage_test loopbench::test_support)
 loopbench_test(treemap_relinearize_test)  # fluid relinearisation against Ceres' optimum
+loopbench_test(treemap_rotation_test loopbench::test_support)  # exact rotation of joined leaves
 
 # Video frames: the iteration observer, FrameWriter, and the --frames options of solve and olson2006.
 loopbench_test(frames_test)

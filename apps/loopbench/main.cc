@@ -128,6 +128,12 @@ int main(int argc, char** argv) {
                    "treemap: at most this many of those a step, the most drifted first (0: no cap)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  solve_cmd
+      ->add_option("--rotate-joined", solve.rotate_joined,
+                   "treemap: each step, rotate joined leaves whose positions turned more than this (rad) "
+                   "since they were formed, exactly (0: off; for building-sized worlds)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   solve_cmd->add_flag("--marginalize-poses", solve.marginalize_poses,
                       "treemap, landmark files: let joins drop old poses (they keep their last estimate)");
   solve_cmd

@@ -57,6 +57,7 @@ EngineOptions MakeEngineOptions(const SolveCommandOptions& o) {
   t.final_relinearizations = o.relinearize;
   t.driver.relinearize_threshold = o.relinearize_threshold;
   t.driver.relinearize_error = o.relinearize_error;
+  t.driver.rotate_joined_threshold = o.rotate_joined;
   t.driver.relinearize_max_leaves = o.relinearize_max_leaves;
   // Every pose keeps a live estimate unless asked: --out then writes the optimum of the final
   // linearisation and final_chi2 means what it says.

@@ -29,6 +29,11 @@ int main(int argc, char** argv) {
   app.add_option("--join-factor", o.join_factor,
                  "Price of a leaf the optimiser would join, relative to the cost model (0: no joins)")
       ->capture_default_str();
+  app.add_option(
+         "--rotate-joined", o.rotate_joined,
+         "Rotate joined leaves whose positions turned more than this (rad) since they were formed, exactly "
+         "(docs/treemap.md §1.11; 0: off)")
+      ->capture_default_str();
   std::string storage = "double";
   app.add_option("--storage", storage, "Precision the node factors are stored in (arithmetic stays double)")
       ->check(CLI::IsMember({"double", "float"}))

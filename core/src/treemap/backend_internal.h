@@ -58,6 +58,7 @@ class Treemap::Impl {
   TreemapStats stats() const;
   TreemapWork work() const;
   int leaf_count() const { return leaves_; }
+  int leaf_id_bound() const { return static_cast<int>(leaf_node_.size()); }
   bool HasLeaf(int id) const;
   const TreemapLeaf& leaf(int id) const;
   const std::vector<int>& LeafVariables(int id) const;

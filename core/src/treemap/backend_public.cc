@@ -51,6 +51,7 @@ double Treemap::MinimumCost() { return impl_->MinimumCost(); }
 TreemapStats Treemap::stats() const { return impl_->stats(); }
 TreemapWork Treemap::work() const { return impl_->work(); }
 int Treemap::leaf_count() const { return impl_->leaf_count(); }
+int Treemap::leaf_id_bound() const { return impl_->leaf_id_bound(); }
 bool Treemap::HasLeaf(int id) const { return impl_->HasLeaf(id); }
 const TreemapLeaf& Treemap::leaf(int id) const { return impl_->leaf(id); }
 const std::vector<int>& Treemap::LeafVariables(int id) const { return impl_->LeafVariables(id); }

@@ -42,6 +42,9 @@ bool Slam2DOptions::IsValid(std::string* error) const {
     return fail("relinearize_error must be finite and >= 0");
   }
   if (relinearize_max_leaves < 0) return fail("relinearize_max_leaves must be >= 0");
+  if (!(rotate_joined_threshold >= 0.0) || !std::isfinite(rotate_joined_threshold)) {
+    return fail("rotate_joined_threshold must be finite and >= 0");
+  }
   if (!first_pose_covariance.allFinite() ||
       !first_pose_covariance.isApprox(first_pose_covariance.transpose(), 1e-12) ||
       first_pose_covariance.llt().info() != Eigen::Success) {
@@ -157,7 +160,12 @@ const Slam2DStepRecord& Slam2DDriver::Step(const loopbench::Step& step) {
     estimate_[lv + 1] = l.y();
   }
 
-  RawLeaf raw{step.pose, counts_.steps == 0, step.first_pose, step.links, step.observations, {}, {}, {}};
+  const bool gauge = counts_.steps == 0;
+  // A first step that measures nothing would leave its own leaf empty: the prior then stays in it.
+  if (gauge && options_.rotate_joined_threshold > 0 && !step.observations.empty()) {
+    gauge_leaf_ = AddGaugeLeaf(pv, x, step.first_pose);
+  }
+  RawLeaf raw{step.pose, gauge && gauge_leaf_ < 0, step.first_pose, step.links, step.observations, {}, {}, {}};
   const int id = treemap_.AddLeaf(Relinearize(&raw), options_.window == 0);
   if (options_.fluid() && (options_.window > 0 || options_.keep_measurements)) {
     for (int v : raw.variables) {
@@ -192,6 +200,7 @@ const Slam2DStepRecord& Slam2DDriver::Step(const loopbench::Step& step) {
     treemap_.UpdateLeaf(leaf_id, Relinearize(&raw_.at(leaf_id)));
     ++counts_.relinearizations;
   }
+  const int rotated = options_.rotate_joined_threshold > 0 ? RotateJoinedLeaves() : 0;
   const int drifted = options_.fluid() ? RelinearizeDrifted() : 0;
   const Clock::time_point t2 = Clock::now();
   treemap_.Update();
@@ -208,6 +217,7 @@ const Slam2DStepRecord& Slam2DDriver::Step(const loopbench::Step& step) {
   record.leaves = treemap_.leaf_count();
   record.estimated_variables = estimated;
   record.drift_relinearized = drifted;
+  record.rotated_leaves = rotated;
   record.bookkeeping_seconds = Seconds(t0, t1);
   record.relinearize_seconds = Seconds(t1, t2);
   record.update_seconds = Seconds(t2, t3);

@@ -75,6 +75,7 @@ nlohmann::json ToJson(const TreemapSolveOptions& o) {
       {"relinearize_threshold", d.relinearize_threshold},
       {"relinearize_error", d.relinearize_error},
       {"relinearize_max_leaves", d.relinearize_max_leaves},
+      {"rotate_joined_threshold", d.rotate_joined_threshold},
       {"final_relinearizations", o.final_relinearizations},
       {"convergence_tolerance", o.convergence_tolerance}};
 }
@@ -124,7 +125,8 @@ nlohmann::json ToJson(const TreemapSummary& s) {
             {"links", d.links},
             {"observations", d.observations},
             {"relinearizations", d.relinearizations},
-            {"drift_relinearizations", d.drift_relinearizations}}},
+            {"drift_relinearizations", d.drift_relinearizations},
+            {"rotated_leaves", d.rotated_leaves}}},
           {"backend", ToJson(d.backend)},
           {"trace", trace}};
 }

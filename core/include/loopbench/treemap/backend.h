@@ -172,6 +172,8 @@ class Treemap {
   TreemapStats stats() const;  // walks the tree: O(nodes)
   TreemapWork work() const;    // O(1)
   int leaf_count() const;
+  // Every leaf id ever given out is below this (ids are never reused; joins give out new ones).
+  int leaf_id_bound() const;
   bool HasLeaf(int id) const;
   // A joined leaf's rows are rebuilt from its node's factor on this call (docs/treemap.md §1.13); the
   // reference is valid until the tree next changes.

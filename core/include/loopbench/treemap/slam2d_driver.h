@@ -59,6 +59,12 @@ struct Slam2DOptions {
   // (0: no cap).
   int relinearize_max_leaves = 0;
   bool fluid() const { return relinearize_threshold > 0 || relinearize_error > 0; }
+  // Exact rotation of joined leaves (docs/treemap.md §1.11), 0 = off: before each step's Update, a joined or
+  // sparsified leaf (no raw measurements left) whose positions' current estimates are rotated by more than
+  // this (rad; least-squares fit) from where it was formed is re-expressed at the rotated point, which is
+  // exact for its relative measurements. The gauge prior then gets a leaf of its own that is never joined.
+  // Checks every such leaf each step (O(their positions)): meant for worlds the size of the building.
+  double rotate_joined_threshold = 0.0;
   // Record the backend's tree statistics (height, largest node, memory, worst-case cost) after every step.
   // Costs a walk over the tree, outside the timed parts: O(n) per step, so off for the million-landmark run.
   bool record_tree_stats = true;
@@ -79,6 +85,7 @@ struct Slam2DStepRecord {
   double bookkeeping_seconds = 0;  // linearising the new leaf, AddLeaf, Optimize (incl. sparsification)
   double relinearize_seconds = 0;  // UpdateLeaf on the window and on drifted leaves
   int drift_relinearized = 0;      // leaves outside the window relinearised by the fluid policy
+  int rotated_leaves = 0;          // joined leaves rotated (rotate_joined_threshold)
   double update_seconds = 0;       // Treemap::Update (the QRs)
   double estimate_seconds = 0;     // Treemap::Estimate (back-substitution)
   TreemapWork work;                // the backend's parts of bookkeeping_seconds in this step
@@ -101,6 +108,7 @@ struct Slam2DStats {
   int observations = 0;
   std::int64_t relinearizations = 0;        // UpdateLeaf calls
   std::int64_t drift_relinearizations = 0;  // of which by the fluid policy (threshold or error)
+  std::int64_t rotated_leaves = 0;          // joined leaves rotated (rotate_joined_threshold)
   int dropped_poses = 0;                    // no leaf uses them any more (marginalised or sparsified)
   int sparsified_poses = 0;
   TreemapStats backend;
@@ -199,6 +207,13 @@ class Slam2DDriver {
   std::vector<int> LandmarksOf(int leaf_id) const;
   void OnSparsificationCandidates(const std::vector<int>& candidates);
   void ForgetJoinedLeaves();
+  // rotate_joined_threshold (slam2d_rotation.cc).
+  struct JoinedFrame {
+    std::vector<int> xs;         // the first ids of the leaf's positions (x; y is the next id)
+    std::vector<Vector2> point;  // where they were when the leaf was formed, rotated with the leaf since
+  };
+  int RotateJoinedLeaves();
+  int AddGaugeLeaf(int pose_variable, const SE2& x, const SE2& mean);
 
   Slam2DOptions options_;
   Matrix3 prior_information_;
@@ -217,6 +232,9 @@ class Slam2DDriver {
   std::vector<int> refreshed_;
   std::vector<int> pending_;  // drifted (or erroneous) leaves left over by relinearize_max_leaves
   bool refreshed_all_ = false;
+  std::unordered_map<int, JoinedFrame> joined_;  // rotate_joined_threshold: joined leaf id -> its frame
+  int scanned_leaf_ids_ = 0;                     // leaf ids below this were looked at for new joined leaves
+  int gauge_leaf_ = -1;                          // the prior's own leaf (rotate_joined_threshold)
   int last_pose_ = -1;
   int next_var_ = 0;
   Slam2DStats counts_;

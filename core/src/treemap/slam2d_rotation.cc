@@ -1,0 +1,70 @@
+// The 2-D driver's exact rotation of joined leaves (Slam2DOptions::rotate_joined_threshold, docs/treemap.md
+// §1.11): a joined or sparsified leaf holds only relative measurements, so when the map around it has turned,
+// its factor is re-expressed at the turned point instead of staying linearised where it was formed.
+
+#include <cmath>
+
+#include "loopbench/treemap/linearize.h"
+#include "loopbench/treemap/slam2d_driver.h"
+#include "treemap/rotate_leaf.h"
+
+namespace loopbench {
+
+// The prior on the first pose is the one absolute measurement: it gets a leaf that is never integrable, so
+// no join mixes it into a leaf that is rotated.
+int Slam2DDriver::AddGaugeLeaf(int pose_variable, const SE2& x, const SE2& mean) {
+  LeafBuilder builder;
+  builder.Add({pose_variable, pose_variable + 1, pose_variable + 2},
+              LinearizePosePrior(x, mean, prior_information_));
+  return treemap_.AddLeaf(builder.Build(), /*integrable=*/false);
+}
+
+int Slam2DDriver::RotateJoinedLeaves() {
+  auto kind = [this](int v) {
+    const int owner = owner_[static_cast<size_t>(v)];
+    const int first = owner % 2 == 0 ? pose_var_[static_cast<size_t>(owner / 2)]
+                                     : landmark_var_[static_cast<size_t>(owner / 2)];
+    const int c = v - first;
+    return c == 0 ? VariableKind::kPositionX : c == 1 ? VariableKind::kPositionY : VariableKind::kHeading;
+  };
+  auto positions = [this](const std::vector<int>& xs) {
+    std::vector<Vector2> p;
+    p.reserve(xs.size());
+    for (int x : xs) p.emplace_back(estimate_[static_cast<size_t>(x)], estimate_[static_cast<size_t>(x) + 1]);
+    return p;
+  };
+  // Leaves given out since the last call that the driver did not add are joined or sparsified ones.
+  const int bound = treemap_.leaf_id_bound();
+  for (int id = scanned_leaf_ids_; id < bound; ++id) {
+    if (!treemap_.HasLeaf(id) || raw_.contains(id) || id == gauge_leaf_) continue;
+    JoinedFrame frame;
+    for (int v : treemap_.LeafVariables(id)) {
+      if (kind(v) == VariableKind::kPositionX) frame.xs.push_back(v);
+    }
+    frame.point = positions(frame.xs);
+    joined_.emplace(id, std::move(frame));
+  }
+  scanned_leaf_ids_ = bound;
+  int rotated = 0;
+  for (auto it = joined_.begin(); it != joined_.end();) {
+    if (!treemap_.HasLeaf(it->first)) {
+      it = joined_.erase(it);
+      continue;
+    }
+    JoinedFrame& frame = it->second;
+    const double phi = FitRotation(frame.point, positions(frame.xs));
+    if (std::abs(phi) > options_.rotate_joined_threshold) {
+      TreemapLeaf leaf = treemap_.leaf(it->first);
+      RotateLeaf(phi, kind, &leaf);
+      treemap_.UpdateLeaf(it->first, std::move(leaf));
+      const Matrix2 r = Rotation(phi);  // about the origin, as the rows were
+      for (Vector2& p : frame.point) p = r * p;
+      ++rotated;
+    }
+    ++it;
+  }
+  counts_.rotated_leaves += rotated;
+  return rotated;
+}
+
+}  // namespace loopbench

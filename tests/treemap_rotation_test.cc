@@ -1,0 +1,74 @@
+// Exact rotation of joined leaves (Slam2DOptions::rotate_joined_threshold, docs/treemap.md §1.11): with old
+// poses marginalised by joins, the leaves keep no raw measurements, so only rotating them brings the online
+// map of the generated building near Ceres' optimum; the estimate stays the exact solve of the tree's leaves.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "loopbench/ceres/ground_truth.h"
+#include "loopbench/model/step.h"
+#include "loopbench/sim/building.h"
+#include "loopbench/testing/dense_reference.h"
+#include "loopbench/treemap/slam2d_driver.h"
+
+namespace loopbench {
+namespace {
+
+struct PolicyResult {
+  double landmark_rms = 0.0;  // to the optimum, m
+  std::int64_t rotated = 0;
+  double dense_difference = 0.0;  // largest |treemap - dense solve of the same leaves|
+};
+
+PolicyResult Drive(const Problem2D& world, const Problem2D& optimum, double rotate, bool dense) {
+  Slam2DOptions o;  // landmark SLAM defaults: old poses marginalised by joins
+  o.rotate_joined_threshold = rotate;
+  o.record_tree_stats = false;
+  Slam2DDriver driver(o);
+  for (const Step& step : RobotSteps(world)) driver.Step(step);
+  driver.EstimateAll();
+  PolicyResult run;
+  for (size_t j = 0; j < optimum.points.size(); ++j) {
+    run.landmark_rms +=
+        (driver.LandmarkEstimate(static_cast<int>(j)) - optimum.points[j].estimate).squaredNorm();
+  }
+  run.landmark_rms = std::sqrt(run.landmark_rms / static_cast<double>(optimum.points.size()));
+  run.rotated = driver.stats().rotated_leaves;
+  if (dense) {
+    const Eigen::VectorXd x = driver.treemap().Estimate();
+    const Eigen::VectorXd y = SolveDense(driver.Leaves()).estimate;
+    for (Eigen::Index v = 0; v < x.size(); ++v) {
+      if (!std::isnan(x[v])) run.dense_difference = std::max(run.dense_difference, std::abs(x[v] - y[v]));
+    }
+  }
+  return run;
+}
+
+TEST(JoinedLeafRotation, BringsTheMarginalisedBuildingMapNearTheOptimum) {
+  const BuildingWorld world = GenerateBuilding(BuildingOptions{});
+  Problem2D optimum = world.problem;
+  ASSERT_TRUE(SolveGroundTruth(GroundTruthOptions{}, &optimum).best().converged);
+
+  const PolicyResult frozen = Drive(world.problem, optimum, 0.0, false);
+  const PolicyResult rotated = Drive(world.problem, optimum, 0.01, true);
+  std::printf("landmarks to the optimum, RMS: frozen %.4f m, rotated %.4f m (%lld rotations)\n",
+              frozen.landmark_rms, rotated.landmark_rms, static_cast<long long>(rotated.rotated));
+  EXPECT_EQ(frozen.rotated, 0);
+  EXPECT_GT(rotated.rotated, 0);
+  EXPECT_LT(rotated.landmark_rms, frozen.landmark_rms / 3);
+  EXPECT_LT(rotated.dense_difference, 1e-9);
+}
+
+TEST(JoinedLeafRotation, RejectsANegativeThreshold) {
+  Slam2DOptions o;
+  o.rotate_joined_threshold = -0.1;
+  std::string why;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("rotate_joined_threshold"), std::string::npos);
+  EXPECT_THROW(Slam2DDriver{o}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace loopbench
