@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -20,11 +21,13 @@ struct PolicyResult {
   double landmark_rms = 0.0;  // to the optimum, m
   std::int64_t rotated = 0;
   double dense_difference = 0.0;  // largest |treemap - dense solve of the same leaves|
+  int most_in_a_step = 0;
 };
 
-PolicyResult Drive(const Problem2D& world, const Problem2D& optimum, double rotate, bool dense) {
+PolicyResult Drive(const Problem2D& world, const Problem2D& optimum, double rotate, bool dense, int cap = 0) {
   Slam2DOptions o;  // landmark SLAM defaults: old poses marginalised by joins
   o.rotate_joined_threshold = rotate;
+  o.rotate_max_leaves = cap;
   o.record_tree_stats = false;
   Slam2DDriver driver(o);
   for (const Step& step : RobotSteps(world)) driver.Step(step);
@@ -36,6 +39,8 @@ PolicyResult Drive(const Problem2D& world, const Problem2D& optimum, double rota
   }
   run.landmark_rms = std::sqrt(run.landmark_rms / static_cast<double>(optimum.points.size()));
   run.rotated = driver.stats().rotated_leaves;
+  for (const Slam2DStepRecord& r : driver.trace())
+    run.most_in_a_step = std::max(run.most_in_a_step, r.rotated_leaves);
   if (dense) {
     const Eigen::VectorXd x = driver.treemap().Estimate();
     const Eigen::VectorXd y = SolveDense(driver.Leaves()).estimate;
@@ -59,6 +64,14 @@ TEST(JoinedLeafRotation, BringsTheMarginalisedBuildingMapNearTheOptimum) {
   EXPECT_GT(rotated.rotated, 0);
   EXPECT_LT(rotated.landmark_rms, frozen.landmark_rms / 3);
   EXPECT_LT(rotated.dense_difference, 1e-9);
+
+  // A cap bounds the rotations a step; the rest follow in later steps.
+  const PolicyResult capped = Drive(world.problem, optimum, 0.01, false, 3);
+  EXPECT_GT(rotated.most_in_a_step, 3);
+  EXPECT_EQ(capped.most_in_a_step, 3);
+  EXPECT_LT(capped.landmark_rms, frozen.landmark_rms / 2);
+  std::printf("capped at 3: %.4f m (%lld rotations)\n", capped.landmark_rms,
+              static_cast<long long>(capped.rotated));
 }
 
 TEST(JoinedLeafRotation, RejectsANegativeThreshold) {

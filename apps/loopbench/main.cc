@@ -134,6 +134,11 @@ int main(int argc, char** argv) {
                    "since they were formed, exactly (0: off; for building-sized worlds)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  solve_cmd
+      ->add_option("--rotate-max-leaves", solve.rotate_max_leaves,
+                   "treemap: at most this many of those rotations a step, the most turned first (0: no cap)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   solve_cmd->add_flag("--marginalize-poses", solve.marginalize_poses,
                       "treemap, landmark files: let joins drop old poses (they keep their last estimate)");
   solve_cmd

@@ -34,6 +34,9 @@ int main(int argc, char** argv) {
          "Rotate joined leaves whose positions turned more than this (rad) since they were formed, exactly "
          "(docs/treemap.md §1.11; 0: off)")
       ->capture_default_str();
+  app.add_option("--rotate-max-leaves", o.rotate_max_leaves, "At most this many rotations a step (0: no cap)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   std::string storage = "double";
   app.add_option("--storage", storage, "Precision the node factors are stored in (arithmetic stays double)")
       ->check(CLI::IsMember({"double", "float"}))

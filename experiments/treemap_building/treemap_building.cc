@@ -138,6 +138,7 @@ json ToJson(const Options& o) {
           {"sparsification_distance", o.sparsification_distance},
           {"join_factor", o.join_factor},
           {"rotate_joined", o.rotate_joined},
+          {"rotate_max_leaves", o.rotate_max_leaves},
           {"first_pose_variance", o.first_pose_variance},
           {"repetitions", o.repetitions},
           {"exact_relinearizations", o.exact_relinearizations},

@@ -39,6 +39,7 @@ Slam2DOptions DriverOptions(const VariantSpec& v, const Options& o) {
   if (o.join_factor > 0) d.backend.join_factor = o.join_factor;
   d.first_pose_covariance = o.first_pose_variance * Matrix3::Identity();
   d.rotate_joined_threshold = o.rotate_joined;
+  d.rotate_max_leaves = o.rotate_max_leaves;
   return d;
 }
 

@@ -273,7 +273,7 @@ const std::vector<EngineInfo>& Engines() {
       {"treemap",
        "treemap (Frese 2006), fed the poses in id order as a robot would",
        {"--window", "--sparsify", "--relinearize", "--relinearize-threshold", "--relinearize-error",
-        "--relinearize-max-leaves", "--rotate-joined", "--marginalize-poses", "--storage", "--trace", "--frames", "--every",
+        "--relinearize-max-leaves", "--rotate-joined", "--rotate-max-leaves", "--marginalize-poses", "--storage", "--trace", "--frames", "--every",
         "--truth", "--plan", "--polish"},
        true,
        true,

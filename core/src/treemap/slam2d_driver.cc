@@ -45,6 +45,7 @@ bool Slam2DOptions::IsValid(std::string* error) const {
   if (!(rotate_joined_threshold >= 0.0) || !std::isfinite(rotate_joined_threshold)) {
     return fail("rotate_joined_threshold must be finite and >= 0");
   }
+  if (rotate_max_leaves < 0) return fail("rotate_max_leaves must be >= 0");
   if (!first_pose_covariance.allFinite() ||
       !first_pose_covariance.isApprox(first_pose_covariance.transpose(), 1e-12) ||
       first_pose_covariance.llt().info() != Eigen::Success) {

@@ -2,7 +2,10 @@
 // §1.11): a joined or sparsified leaf holds only relative measurements, so when the map around it has turned,
 // its factor is re-expressed at the turned point instead of staying linearised where it was formed.
 
+#include <algorithm>
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include "loopbench/treemap/linearize.h"
 #include "loopbench/treemap/slam2d_driver.h"
@@ -45,24 +48,30 @@ int Slam2DDriver::RotateJoinedLeaves() {
     joined_.emplace(id, std::move(frame));
   }
   scanned_leaf_ids_ = bound;
-  int rotated = 0;
+  std::vector<std::pair<double, int>> turned;  // (angle, leaf id)
   for (auto it = joined_.begin(); it != joined_.end();) {
     if (!treemap_.HasLeaf(it->first)) {
       it = joined_.erase(it);
       continue;
     }
-    JoinedFrame& frame = it->second;
-    const double phi = FitRotation(frame.point, positions(frame.xs));
-    if (std::abs(phi) > options_.rotate_joined_threshold) {
-      TreemapLeaf leaf = treemap_.leaf(it->first);
-      RotateLeaf(phi, kind, &leaf);
-      treemap_.UpdateLeaf(it->first, std::move(leaf));
-      const Matrix2 r = Rotation(phi);  // about the origin, as the rows were
-      for (Vector2& p : frame.point) p = r * p;
-      ++rotated;
-    }
+    const double phi = FitRotation(it->second.point, positions(it->second.xs));
+    if (std::abs(phi) > options_.rotate_joined_threshold) turned.emplace_back(phi, it->first);
     ++it;
   }
+  const auto cap = static_cast<size_t>(options_.rotate_max_leaves);
+  if (cap > 0 && turned.size() > cap) {
+    std::partial_sort(turned.begin(), turned.begin() + static_cast<long>(cap), turned.end(),
+                      [](const auto& a, const auto& b) { return std::abs(a.first) > std::abs(b.first); });
+    turned.resize(cap);
+  }
+  for (const auto& [phi, id] : turned) {
+    TreemapLeaf leaf = treemap_.leaf(id);
+    RotateLeaf(phi, kind, &leaf);
+    treemap_.UpdateLeaf(id, std::move(leaf));
+    const Matrix2 r = Rotation(phi);  // about the origin, as the rows were
+    for (Vector2& p : joined_.at(id).point) p = r * p;
+  }
+  const int rotated = static_cast<int>(turned.size());
   counts_.rotated_leaves += rotated;
   return rotated;
 }

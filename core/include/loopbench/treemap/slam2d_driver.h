@@ -65,6 +65,8 @@ struct Slam2DOptions {
   // exact for its relative measurements. The gauge prior then gets a leaf of its own that is never joined.
   // Checks every such leaf each step (O(their positions)): meant for worlds the size of the building.
   double rotate_joined_threshold = 0.0;
+  // At most this many rotations a step, the most turned first; the rest wait for later steps (0: no cap).
+  int rotate_max_leaves = 0;
   // Record the backend's tree statistics (height, largest node, memory, worst-case cost) after every step.
   // Costs a walk over the tree, outside the timed parts: O(n) per step, so off for the million-landmark run.
   bool record_tree_stats = true;
