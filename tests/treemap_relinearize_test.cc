@@ -66,6 +66,16 @@ Problem2D BiasedLoop() {
   return std::move(b).Build();
 }
 
+// Ceres to full convergence: its default function tolerance (1e-12) stops 1.5e-10 of chi2 short here, a
+// few micrometres away.
+Problem2D CeresOptimum(const Problem2D& problem) {
+  GroundTruthOptions ceres;
+  ceres.function_tolerance = ceres.gradient_tolerance = ceres.parameter_tolerance = 0.0;
+  Problem2D optimum = problem;
+  SolveGroundTruth(ceres, &optimum);
+  return optimum;
+}
+
 struct PolicyRun {
   double error = 0.0;  // largest difference to the optimum: position (m), heading (rad), landmark (m)
   int final_rounds = 0;
@@ -115,12 +125,7 @@ PolicyRun Solve(const Problem2D& problem, const Problem2D& optimum, double thres
 TEST(FluidRelinearisation, OnlineMapEqualsCeresOptimumOnABiasedLoop) {
   const Problem2D problem = BiasedLoop();
   ASSERT_EQ(problem.points.size(), 16u);
-  // Ceres to full convergence: its default function tolerance (1e-12) stops 1.5e-10 of chi2 short here,
-  // a few micrometres away.
-  GroundTruthOptions ceres;
-  ceres.function_tolerance = ceres.gradient_tolerance = ceres.parameter_tolerance = 0.0;
-  Problem2D optimum = problem;
-  SolveGroundTruth(ceres, &optimum);
+  const Problem2D optimum = CeresOptimum(problem);
 
   const PolicyRun frozen = Solve(problem, optimum, 0.0, 0);
   EXPECT_GT(frozen.error, 0.5) << "the frozen map should be visibly bent";  // 1.16
@@ -149,10 +154,7 @@ TEST(FluidRelinearisation, OnlineMapEqualsCeresOptimumOnABiasedLoop) {
 // level 0's leaves wait for the full estimate after the last step; then rounds as above reach the optimum.
 TEST(FluidRelinearisation, SelectiveEstimatesCheckOnlyTheRefreshedVariables) {
   const Problem2D problem = BiasedLoop();
-  GroundTruthOptions ceres;
-  ceres.function_tolerance = ceres.gradient_tolerance = ceres.parameter_tolerance = 0.0;
-  Problem2D optimum = problem;
-  SolveGroundTruth(ceres, &optimum);
+  const Problem2D optimum = CeresOptimum(problem);
   const PolicyRun one = Solve(problem, optimum, 1e-9, 0);
   const PolicyRun two = Solve(problem, optimum, 1e-9, 0, /*two_levels=*/true);
   EXPECT_GT(two.stats.drift_relinearizations, 0);
@@ -167,10 +169,7 @@ TEST(FluidRelinearisation, SelectiveEstimatesCheckOnlyTheRefreshedVariables) {
 // relinearize_max_leaves bounds the work per step; the leaves left over are done in later steps.
 TEST(FluidRelinearisation, MaxLeavesBoundsTheWorkPerStep) {
   const Problem2D problem = BiasedLoop();
-  GroundTruthOptions ceres;
-  ceres.function_tolerance = ceres.gradient_tolerance = ceres.parameter_tolerance = 0.0;
-  Problem2D optimum = problem;
-  SolveGroundTruth(ceres, &optimum);
+  const Problem2D optimum = CeresOptimum(problem);
   const PolicyRun all = Solve(problem, optimum, 1e-9, 0);
   const PolicyRun capped = Solve(problem, optimum, 1e-9, 0, false, 8);
   const PolicyRun frozen = Solve(problem, optimum, 0.0, 0);
@@ -185,10 +184,7 @@ TEST(FluidRelinearisation, MaxLeavesBoundsTheWorkPerStep) {
 
 TEST(FluidRelinearisation, ErrorTriggerReachesCeresOptimumOnABiasedLoop) {
   const Problem2D problem = BiasedLoop();
-  GroundTruthOptions ceres;
-  ceres.function_tolerance = ceres.gradient_tolerance = ceres.parameter_tolerance = 0.0;
-  Problem2D optimum = problem;
-  SolveGroundTruth(ceres, &optimum);
+  const Problem2D optimum = CeresOptimum(problem);
   const PolicyRun frozen = Solve(problem, optimum, 0.0, 0);
   const PolicyRun fluid = Solve(problem, optimum, 0.0, 3, false, 0, 1e-24);
   EXPECT_LT(fluid.error, 1e-6) << "frozen error " << frozen.error << ", final rounds " << fluid.final_rounds;
