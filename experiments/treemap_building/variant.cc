@@ -13,8 +13,8 @@
 #include <nlohmann/json.hpp>
 
 #include "analysis.h"
-#include "loopbench/experiments/run_support.h"
 #include "loopbench/experiments/map_snapshot.h"
+#include "loopbench/experiments/run_support.h"
 #include "loopbench/geometry/angles.h"
 #include "loopbench/io/format.h"
 #include "loopbench/treemap/solve.h"
@@ -153,8 +153,9 @@ VariantResult RunVariant(const VariantSpec& v, const Input& in, const std::vecto
     walls.push_back(d.wall);
     qr_totals.push_back(d.driver->treemap().stats().qr_count);
     driver = std::move(d.driver);
-    experiments::Progress("treemap_building", std::string(v.name) + ": run " + std::to_string(rep + 1) + " of " +
-             std::to_string(o.repetitions) + ", " + std::to_string(walls.back()) + " s");
+    experiments::Progress("treemap_building", std::string(v.name) + ": run " + std::to_string(rep + 1) +
+                                                  " of " + std::to_string(o.repetitions) + ", " +
+                                                  std::to_string(walls.back()) + " s");
   }
   if (o.repetitions == 0) {  // quick: the instrumented run's times (its tree walks inflate the CPU times)
     traces.push_back(instrumented.driver->trace());
@@ -242,6 +243,7 @@ VariantResult RunVariant(const VariantSpec& v, const Input& in, const std::vecto
                  {"links", ds.links},
                  {"observations", ds.observations},
                  {"relinearizations", ds.relinearizations},
+                 {"rotated_leaves", ds.rotated_leaves},
                  {"dropped_poses", ds.dropped_poses},
                  {"sparsified_poses", ds.sparsified_poses}};
   r["memory"] = MemoryGrowthJson(trace, extra);
