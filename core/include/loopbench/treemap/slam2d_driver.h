@@ -62,7 +62,8 @@ struct Slam2DOptions {
   // Exact rotation of joined leaves (docs/treemap.md §1.11), 0 = off: before each step's Update, a joined or
   // sparsified leaf (no raw measurements left) whose positions' current estimates are rotated by more than
   // this (rad; least-squares fit) from where it was formed is re-expressed at the rotated point, which is
-  // exact for its relative measurements. The gauge prior then gets a leaf of its own that is never joined.
+  // exact for its relative measurements. The gauge prior then gets a leaf of its own that is never joined
+  // (when the first step observes nothing, the prior stays in its leaf and no leaf is rotated).
   // Checks every such leaf each step (O(their positions)): meant for worlds the size of the building.
   double rotate_joined_threshold = 0.0;
   // At most this many rotations a step, the most turned first; the rest wait for later steps (0: no cap).
