@@ -42,6 +42,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--memory-walk-every", o.memory_walk_every, "Steps between walks over the tree")
       ->capture_default_str();
+  app.add_option("--slow-step-ms", o.slow_step_ms,
+                 "List the steps slower than this (thread CPU, ms) with their kernel time and stalls")
+      ->capture_default_str();
   app.add_flag("--ceres-check", o.ceres_check, "Keep the world and compare with Ceres (small worlds only)");
   app.add_option("--linear-tolerance", o.linear_tolerance,
                  "Ceres check: max landmark difference (m) to Ceres on the same linearisation")

@@ -21,6 +21,7 @@
 #include "loopbench/report/provenance.h"
 #include "loopbench/treemap/slam2d_driver.h"
 #include "loopbench/treemap/solve.h"
+#include "slow_steps.h"
 #include "snapshot.h"
 
 namespace loopbench::million_loop {
@@ -82,6 +83,7 @@ bool Options::IsValid(std::string* error) const {
   if (full_estimate_every < 0) return fail("full-estimate-every must be >= 0");
   if (memory_walk_every < 1) return fail("memory-walk-every must be >= 1");
   if (loop_gap < 1) return fail("loop gap must be >= 1");
+  if (!(slow_step_ms > 0)) return fail("slow-step threshold must be > 0");
   if (!(linear_tolerance > 0) || !(optimum_fraction > 0)) return fail("tolerances must be > 0");
   if (out_dir.empty()) return fail("an output directory is needed");
   if (frames.every < 1) return fail("--every must be >= 1");
@@ -105,6 +107,7 @@ json ToJson(const Options& o) {
           {"full_estimate_every", o.full_estimate_every},
           {"memory_walk_every", o.memory_walk_every},
           {"loop_gap", o.loop_gap},
+          {"slow_step_ms", o.slow_step_ms},
           {"ceres_check", o.ceres_check},
           {"linear_tolerance", o.linear_tolerance},
           {"optimum_fraction", o.optimum_fraction},
@@ -148,6 +151,8 @@ Result Run(const Options& o) {
   double total_cpu = 0, total_wall = 0, slowest_cpu = 0;
   int slowest_step = -1, slowest_level = 0, waypoints = 0;
   MillionStep ms;
+  experiments::StallMonitor monitor;
+  SlowSteps slow(1e-3 * o.slow_step_ms);
   const double t_start = experiments::WallSeconds();
   double last_checkpoint = t_start;
   auto checkpoint = [&](int at) {
@@ -208,9 +213,11 @@ Result Run(const Options& o) {
       events.back().max_gap = std::max(events.back().max_gap, gap);
     }
 
+    const experiments::ThreadUsage u0 = experiments::ThreadUsage::Now();
     const double c0 = experiments::ThreadCpuSeconds(), w0 = experiments::WallSeconds();
     const Slam2DStepRecord& r = driver.Step(ms);
     const double cpu = experiments::ThreadCpuSeconds() - c0, wall = experiments::WallSeconds() - w0;
+    slow.Add(t, w0, wall, cpu, experiments::ThreadUsage::Now() - u0, r);
     total_cpu += cpu;
     total_wall += wall;
     if (cpu > slowest_cpu) slowest_cpu = cpu, slowest_step = t, slowest_level = ms.level;
@@ -337,6 +344,7 @@ Result Run(const Options& o) {
   out["final_loop"] =
       final_loop ? events_json[static_cast<size_t>(final_loop - events.data())] : json(nullptr);
   out["loop_events"] = events_json;
+  out["slow_steps"] = slow.ToJson(monitor);
   out["blocks"] = rows;
   out["full_estimates"] = full_estimates;
   out["memory_walks"] = walks;

@@ -31,6 +31,8 @@ struct Options {
   int full_estimate_every = 1;    // time a full estimate at every k-th waypoint; 0: only at the end
   int memory_walk_every = 50000;  // steps between walks over the tree (O(n): height, k, engine bytes)
   int loop_gap = 5000;            // re-observing a landmark unseen for this many steps closes a loop
+  double slow_step_ms = 10;       // steps slower than this (thread CPU) are listed with their kernel time,
+                                  // faults and the stalls seen meanwhile (slow_steps.h)
   int checkpoint_seconds = 600;   // write million_loop.partial.json this often during the run (0: never)
   // Quick-mode check: keep the world, solve it with Ceres (the treemap's own leaves, and the nonlinear
   // optimum) and compare. The run fails when the treemap differs from Ceres on the same linearisation by
@@ -62,7 +64,8 @@ struct Result {
 //                      as columns ("blocks": {"step": [...], ...}; times in ms to the microsecond: slowest
 //                      step and its parts, the parts' means, worst-case cost, n, m, p, leaves, peak RSS),
 //                      the full estimates at waypoints, engine memory walks, the loop-closure events (the
-//                      final one named with its time), totals, and (ceres_check) the comparison with Ceres.
+//                      final one named with its time), the steps over slow_step_ms ("slow_steps"),
+//                      totals, and (ceres_check) the comparison with Ceres.
 //   million_loop.partial.json  the same so far, every checkpoint_seconds during the run ("partial": true).
 //   start_{before,after}.{json,png}  the start story's landmark estimates beside their truth just before
 //                      the final loop closes and after the run, drawn over the floor plan; with ceres_check
