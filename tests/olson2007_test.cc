@@ -3,6 +3,7 @@
 
 #include "olson2007.h"
 
+#include <cmath>
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -112,6 +113,14 @@ TEST(Olson2007Run, ReportsEveryMethodAgainstThePrefixOptimum) {
       worst_between = std::max(worst_between, every20[c]["ratio"].get<double>());
   }
   EXPECT_GT(worst_between, 1.01);
+  // Quality beside the ratio: zero excess at each solve, dead reckoning far above a solve every 20 poses.
+  for (size_t c = 0; c < every1.size(); ++c) {
+    EXPECT_EQ(every1[c]["dof"].get<int>(), 3 * (every1[c]["poses"].get<int>() - 1));
+    EXPECT_LT(std::abs(every1[c]["delta_chi2_per_dof"].get<double>()), 1e-9) << every1[c]["poses"];
+    EXPECT_LT(every1[c]["rms_to_optimum_m"].get<double>(), 1e-5) << every1[c]["poses"];
+  }
+  const double dead_reckoning = result["dead_reckoning"]["delta_chi2_per_dof"]["max"].get<double>();
+  EXPECT_GT(dead_reckoning, 2 * result["methods"][2]["delta_chi2_per_dof"]["max"].get<double>());
 }
 
 TEST(Olson2007BatchEveryK, RejectsBadKAndBadSteps) {

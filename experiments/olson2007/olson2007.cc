@@ -13,6 +13,8 @@
 #include "loopbench/gn/gauss_newton.h"
 #include "loopbench/io/format.h"
 #include "loopbench/model/chi2.h"
+#include "loopbench/model/initialise.h"
+#include "loopbench/model/quality.h"
 #include "loopbench/report/provenance.h"
 #include "online.h"
 #include "summary.h"
@@ -117,8 +119,16 @@ std::vector<MethodRuns> RunAll(const Options& o, const Problem2D& problem) {
   return out;
 }
 
+// The estimate's excess over the prefix optimum (model/quality.h).
+json Quality(const Problem2D& prefix, const std::vector<SE2>& estimate, const Problem2D& optimum) {
+  Problem2D p = prefix;
+  SetEstimate(estimate, &p);
+  return ToJson(CompareToOptimum(p, optimum));
+}
+
 // The prefix optimum at each checkpoint of the first method (sgd-incremental), from its estimate and from
-// the previous optimum; every method's chi2 there and its ratio to it. Returns the optima.
+// the previous optimum; every method's chi2 there, its ratio to it and its quality (Quality), and dead
+// reckoning's quality on the same prefix. Returns the optima.
 json Evaluate(const Problem2D& problem, std::vector<MethodRuns>* methods, std::vector<json>* rows) {
   const std::vector<Checkpoint>& reference = methods->front().checkpoints;
   json optima = json::array();
@@ -126,28 +136,37 @@ json Evaluate(const Problem2D& problem, std::vector<MethodRuns>* methods, std::v
   for (size_t c = 0; c < reference.size(); ++c) {
     Problem2D prefix = Prefix(problem, reference[c].poses);
     previous = PrefixOptimum(prefix, reference[c].estimate, previous);
-    SetEstimate(previous, &prefix);
-    const double optimum = Chi2(prefix);
-    optima.push_back(
-        {{"poses", reference[c].poses}, {"edges", prefix.edges.size()}, {"optimum_chi2", optimum}});
+    Problem2D optimum = prefix, dead_reckoning = prefix;
+    SetEstimate(previous, &optimum);
+    Initialise(Initialisation::kOdometry, &dead_reckoning);
+    const double optimum_chi2 = Chi2(optimum);
+    optima.push_back({{"poses", reference[c].poses},
+                      {"edges", prefix.edges.size()},
+                      {"optimum_chi2", optimum_chi2},
+                      {"dead_reckoning", ToJson(CompareToOptimum(dead_reckoning, optimum))}});
     for (size_t m = 0; m < methods->size(); ++m) {
       if ((*methods)[m].checkpoints.empty()) continue;
       const Checkpoint& cp = (*methods)[m].checkpoints[c];
-      SetEstimate(cp.estimate, &prefix);
-      const double chi2 = Chi2(prefix);
-      json row = {{"poses", cp.poses},
-                  {"chi2", chi2},
-                  {"ratio", Ratio(chi2, optimum)},
-                  {"mean_step_seconds", cp.mean_step_seconds},
-                  {"max_step_seconds", cp.max_step_seconds}};
+      json row = Quality(prefix, cp.estimate, optimum);
+      row["poses"] = cp.poses;
+      row["ratio"] = Ratio(row["chi2"].get<double>(), optimum_chi2);
+      row["mean_step_seconds"] = cp.mean_step_seconds;
+      row["max_step_seconds"] = cp.max_step_seconds;
       for (size_t i = 0; i < cp.max_work.size(); ++i)
         row["max_" + (*methods)[m].work[i] + "_in_a_step"] = cp.max_work[i];
       (*rows)[m].push_back(row);
     }
-    experiments::Progress("olson2007",
-                          std::to_string(reference[c].poses) + " poses: optimum " + std::to_string(optimum));
+    experiments::Progress(
+        "olson2007", std::to_string(reference[c].poses) + " poses: optimum " + std::to_string(optimum_chi2));
   }
   return optima;
+}
+
+// The largest, median and last of `key` over the rows.
+json Spread(const json& rows, const char* key) {
+  std::vector<double> v;
+  for (const json& r : rows) v.push_back(r[key].get<double>());
+  return {{"max", *std::max_element(v.begin(), v.end())}, {"median", Median(v)}, {"last", v.back()}};
 }
 
 json MethodJson(const MethodRuns& m, const json& rows) {
@@ -161,6 +180,8 @@ json MethodJson(const MethodRuns& m, const json& rows) {
   j["min_ratio"] = *std::min_element(ratios.begin(), ratios.end());
   j["median_ratio"] = Median(ratios);
   j["final_ratio"] = ratios.back();
+  j["delta_chi2_per_dof"] = Spread(rows, "delta_chi2_per_dof");
+  j["rms_to_optimum_m"] = Spread(rows, "rms_to_optimum_m");
   return j;
 }
 
@@ -219,6 +240,10 @@ std::string Run(const Options& o) {
   std::vector<json> rows(methods.size(), json::array());
   const json optima = Evaluate(problem, &methods, &rows);
   json result = {{"input", std::filesystem::path(o.file).stem().string()}, {"prefix_optima", optima}};
+  json dead_reckoning = json::array();
+  for (const json& c : optima) dead_reckoning.push_back(c["dead_reckoning"]);
+  result["dead_reckoning"] = {{"delta_chi2_per_dof", Spread(dead_reckoning, "delta_chi2_per_dof")},
+                              {"rms_to_optimum_m", Spread(dead_reckoning, "rms_to_optimum_m")}};
   result["methods"] = json::array();
   for (size_t m = 0; m < methods.size(); ++m) result["methods"].push_back(MethodJson(methods[m], rows[m]));
   result["options"] = ToJson(o);
