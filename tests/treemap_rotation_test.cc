@@ -22,12 +22,15 @@ struct PolicyResult {
   std::int64_t rotated = 0;
   double dense_difference = 0.0;  // largest |treemap - dense solve of the same leaves|
   int most_in_a_step = 0;
+  int most_fits_in_a_step = 0;
 };
 
-PolicyResult Drive(const Problem2D& world, const Problem2D& optimum, double rotate, bool dense, int cap = 0) {
+PolicyResult Drive(const Problem2D& world, const Problem2D& optimum, double rotate, bool dense, int cap = 0,
+                   int fits = 0) {
   Slam2DOptions o;  // landmark SLAM defaults: old poses marginalised by joins
   o.rotate_joined_threshold = rotate;
   o.rotate_max_leaves = cap;
+  o.rotate_checks_per_step = fits;
   o.record_tree_stats = false;
   Slam2DDriver driver(o);
   for (const Step& step : RobotSteps(world)) driver.Step(step);
@@ -39,8 +42,10 @@ PolicyResult Drive(const Problem2D& world, const Problem2D& optimum, double rota
   }
   run.landmark_rms = std::sqrt(run.landmark_rms / static_cast<double>(optimum.points.size()));
   run.rotated = driver.stats().rotated_leaves;
-  for (const Slam2DStepRecord& r : driver.trace())
+  for (const Slam2DStepRecord& r : driver.trace()) {
     run.most_in_a_step = std::max(run.most_in_a_step, r.rotated_leaves);
+    run.most_fits_in_a_step = std::max(run.most_fits_in_a_step, r.rotation_fits);
+  }
   if (dense) {
     const Eigen::VectorXd x = driver.treemap().Estimate();
     const Eigen::VectorXd y = SolveDense(driver.Leaves()).estimate;
@@ -72,6 +77,15 @@ TEST(JoinedLeafRotation, BringsTheMarginalisedBuildingMapNearTheOptimum) {
   EXPECT_LT(capped.landmark_rms, frozen.landmark_rms / 2);
   std::printf("capped at 3: %.4f m (%lld rotations)\n", capped.landmark_rms,
               static_cast<long long>(capped.rotated));
+
+  // Fitting at most 8 joined leaves a step, in turn, bounds the checks and still reaches every leaf.
+  const PolicyResult in_turn = Drive(world.problem, optimum, 0.01, true, 0, 8);
+  EXPECT_GT(rotated.most_fits_in_a_step, 8);
+  EXPECT_EQ(in_turn.most_fits_in_a_step, 8);
+  EXPECT_LT(in_turn.landmark_rms, frozen.landmark_rms / 3);
+  EXPECT_LT(in_turn.dense_difference, 1e-9);
+  std::printf("8 fits a step: %.4f m (%lld rotations)\n", in_turn.landmark_rms,
+              static_cast<long long>(in_turn.rotated));
 }
 
 TEST(JoinedLeafRotation, RejectsANegativeThreshold) {
@@ -81,6 +95,10 @@ TEST(JoinedLeafRotation, RejectsANegativeThreshold) {
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("rotate_joined_threshold"), std::string::npos);
   EXPECT_THROW(Slam2DDriver{o}, std::invalid_argument);
+  o.rotate_joined_threshold = 0.1;
+  o.rotate_checks_per_step = -1;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("rotate_checks_per_step"), std::string::npos);
 }
 
 }  // namespace

@@ -44,8 +44,9 @@ struct SolveCommandOptions {
   // treemap: relinearise leaves that drifted past this each step (0 off)
   double relinearize_threshold = 0;
   double relinearize_error = 0;    // treemap: ... or whose linearisation error passed this (0 off)
-  double rotate_joined = 0;         // treemap: rotate joined leaves turned more than this (rad; 0 off)
-  int rotate_max_leaves = 0;        // treemap: at most this many rotations a step (0: no cap)
+  double rotate_joined = 0;        // treemap: rotate joined leaves turned more than this (rad; 0 off)
+  int rotate_max_leaves = 0;       // treemap: at most this many rotations a step (0: no cap)
+  int rotate_checks = 0;           // treemap: at most this many joined leaves fitted a step (0: all)
   int relinearize_max_leaves = 0;  // treemap: at most this many of those a step (0: no cap)
   bool marginalize_poses = false;  // treemap: let joins drop old poses (the original's memory behaviour)
   std::string storage = "double";  // treemap: factor storage, double | float (TreemapOptions::Storage)

@@ -131,12 +131,17 @@ int main(int argc, char** argv) {
   solve_cmd
       ->add_option("--rotate-joined", solve.rotate_joined,
                    "treemap: each step, rotate joined leaves whose positions turned more than this (rad) "
-                   "since they were formed, exactly (0: off; for building-sized worlds)")
+                   "since they were formed, exactly (0: off)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   solve_cmd
       ->add_option("--rotate-max-leaves", solve.rotate_max_leaves,
                    "treemap: at most this many of those rotations a step, the most turned first (0: no cap)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  solve_cmd
+      ->add_option("--rotate-checks", solve.rotate_checks,
+                   "treemap: fit at most this many joined leaves a step, in turn (0: every one, every step)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   solve_cmd->add_flag("--marginalize-poses", solve.marginalize_poses,

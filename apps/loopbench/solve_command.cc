@@ -59,6 +59,7 @@ EngineOptions MakeEngineOptions(const SolveCommandOptions& o) {
   t.driver.relinearize_error = o.relinearize_error;
   t.driver.rotate_joined_threshold = o.rotate_joined;
   t.driver.rotate_max_leaves = o.rotate_max_leaves;
+  t.driver.rotate_checks_per_step = o.rotate_checks;
   t.driver.relinearize_max_leaves = o.relinearize_max_leaves;
   // Every pose keeps a live estimate unless asked: --out then writes the optimum of the final
   // linearisation and final_chi2 means what it says.

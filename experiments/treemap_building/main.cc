@@ -37,6 +37,10 @@ int main(int argc, char** argv) {
   app.add_option("--rotate-max-leaves", o.rotate_max_leaves, "At most this many rotations a step (0: no cap)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  app.add_option("--rotate-checks", o.rotate_checks,
+                 "Fit at most this many joined leaves a step, in turn (0: all)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   std::string storage = "double";
   app.add_option("--storage", storage, "Precision the node factors are stored in (arithmetic stays double)")
       ->check(CLI::IsMember({"double", "float"}))

@@ -1,7 +1,7 @@
 #include "treemap_building.h"
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -104,7 +104,8 @@ bool Options::IsValid(std::string* error) const {
   if (window < 0) return fail("window must be >= 0");
   if (!(sparsification_distance >= 0)) return fail("sparsification_distance must be >= 0");
   if (!(join_factor >= 0)) return fail("join_factor must be >= 0");
-  if (!(rotate_joined >= 0) || !std::isfinite(rotate_joined)) return fail("rotate_joined must be finite and >= 0");
+  if (!(rotate_joined >= 0) || !std::isfinite(rotate_joined))
+    return fail("rotate_joined must be finite and >= 0");
   if (!(first_pose_variance > 0)) return fail("first_pose_variance must be > 0");
   if (repetitions < 0) return fail("repetitions must be >= 0");
   if (exact_relinearizations < 0) return fail("exact_relinearizations must be >= 0");
@@ -139,6 +140,7 @@ json ToJson(const Options& o) {
           {"join_factor", o.join_factor},
           {"rotate_joined", o.rotate_joined},
           {"rotate_max_leaves", o.rotate_max_leaves},
+          {"rotate_checks", o.rotate_checks},
           {"first_pose_variance", o.first_pose_variance},
           {"repetitions", o.repetitions},
           {"exact_relinearizations", o.exact_relinearizations},

@@ -36,6 +36,7 @@ struct Options {
   double join_factor = 1.0;              // TreemapOptions::join_factor; 0 turns the optimiser's joins off
   double rotate_joined = 0.0;            // Slam2DOptions::rotate_joined_threshold (rad); 0 off
   int rotate_max_leaves = 0;             // Slam2DOptions::rotate_max_leaves; 0 no cap
+  int rotate_checks = 0;                 // Slam2DOptions::rotate_checks_per_step; 0 all
   // Variance of each component of the first pose's prior (the gauge; the 1 M test's 1e-4). Ceres holds
   // the first pose fixed instead.
   double first_pose_variance = 1e-4;

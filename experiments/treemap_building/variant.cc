@@ -40,6 +40,7 @@ Slam2DOptions DriverOptions(const VariantSpec& v, const Options& o) {
   d.first_pose_covariance = o.first_pose_variance * Matrix3::Identity();
   d.rotate_joined_threshold = o.rotate_joined;
   d.rotate_max_leaves = o.rotate_max_leaves;
+  d.rotate_checks_per_step = o.rotate_checks;
   return d;
 }
 

@@ -46,6 +46,7 @@ bool Slam2DOptions::IsValid(std::string* error) const {
     return fail("rotate_joined_threshold must be finite and >= 0");
   }
   if (rotate_max_leaves < 0) return fail("rotate_max_leaves must be >= 0");
+  if (rotate_checks_per_step < 0) return fail("rotate_checks_per_step must be >= 0");
   if (!first_pose_covariance.allFinite() ||
       !first_pose_covariance.isApprox(first_pose_covariance.transpose(), 1e-12) ||
       first_pose_covariance.llt().info() != Eigen::Success) {
@@ -166,7 +167,8 @@ const Slam2DStepRecord& Slam2DDriver::Step(const loopbench::Step& step) {
   if (gauge && options_.rotate_joined_threshold > 0 && !step.observations.empty()) {
     gauge_leaf_ = AddGaugeLeaf(pv, x, step.first_pose);
   }
-  RawLeaf raw{step.pose, gauge && gauge_leaf_ < 0, step.first_pose, step.links, step.observations, {}, {}, {}};
+  RawLeaf raw{step.pose, gauge && gauge_leaf_ < 0, step.first_pose, step.links, step.observations, {}, {},
+              {}};
   const int id = treemap_.AddLeaf(Relinearize(&raw), options_.window == 0);
   if (options_.fluid() && (options_.window > 0 || options_.keep_measurements)) {
     for (int v : raw.variables) {
@@ -201,7 +203,8 @@ const Slam2DStepRecord& Slam2DDriver::Step(const loopbench::Step& step) {
     treemap_.UpdateLeaf(leaf_id, Relinearize(&raw_.at(leaf_id)));
     ++counts_.relinearizations;
   }
-  const int rotated = options_.rotate_joined_threshold > 0 ? RotateJoinedLeaves() : 0;
+  int fitted = 0;
+  const int rotated = options_.rotate_joined_threshold > 0 ? RotateJoinedLeaves(&fitted) : 0;
   const int drifted = options_.fluid() ? RelinearizeDrifted() : 0;
   const Clock::time_point t2 = Clock::now();
   treemap_.Update();
@@ -219,6 +222,7 @@ const Slam2DStepRecord& Slam2DDriver::Step(const loopbench::Step& step) {
   record.estimated_variables = estimated;
   record.drift_relinearized = drifted;
   record.rotated_leaves = rotated;
+  record.rotation_fits = fitted;
   record.bookkeeping_seconds = Seconds(t0, t1);
   record.relinearize_seconds = Seconds(t1, t2);
   record.update_seconds = Seconds(t2, t3);

@@ -22,7 +22,7 @@ int Slam2DDriver::AddGaugeLeaf(int pose_variable, const SE2& x, const SE2& mean)
   return treemap_.AddLeaf(builder.Build(), /*integrable=*/false);
 }
 
-int Slam2DDriver::RotateJoinedLeaves() {
+int Slam2DDriver::RotateJoinedLeaves(int* fitted) {
   // A first step that observed nothing kept the prior in its own leaf, which joins may spread: rotating any
   // leaf could then move the gauge, so nothing is rotated.
   if (gauge_leaf_ < 0) return 0;
@@ -51,16 +51,25 @@ int Slam2DDriver::RotateJoinedLeaves() {
     joined_.emplace(id, std::move(frame));
   }
   scanned_leaf_ids_ = bound;
+  // Fit the joined leaves in turn from the cursor (dead ones are dropped on the way), at most the budget.
   std::vector<std::pair<double, int>> turned;  // (angle, leaf id)
-  for (auto it = joined_.begin(); it != joined_.end();) {
+  const size_t budget = options_.rotate_checks_per_step > 0
+                            ? static_cast<size_t>(options_.rotate_checks_per_step)
+                            : joined_.size();
+  auto it = joined_.lower_bound(rotation_cursor_);
+  size_t checked = 0;
+  while (checked < budget && checked < joined_.size()) {
+    if (it == joined_.end()) it = joined_.begin();
     if (!treemap_.HasLeaf(it->first)) {
       it = joined_.erase(it);
       continue;
     }
     const double phi = FitRotation(it->second.point, positions(it->second.xs));
     if (std::abs(phi) > options_.rotate_joined_threshold) turned.emplace_back(phi, it->first);
-    ++it;
+    ++it, ++checked;
   }
+  rotation_cursor_ = it == joined_.end() ? 0 : it->first;
+  *fitted = static_cast<int>(checked);
   const auto cap = static_cast<size_t>(options_.rotate_max_leaves);
   if (cap > 0 && turned.size() > cap) {
     std::partial_sort(turned.begin(), turned.begin() + static_cast<long>(cap), turned.end(),

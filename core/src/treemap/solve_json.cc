@@ -77,6 +77,7 @@ nlohmann::json ToJson(const TreemapSolveOptions& o) {
       {"relinearize_max_leaves", d.relinearize_max_leaves},
       {"rotate_joined_threshold", d.rotate_joined_threshold},
       {"rotate_max_leaves", d.rotate_max_leaves},
+      {"rotate_checks_per_step", d.rotate_checks_per_step},
       {"final_relinearizations", o.final_relinearizations},
       {"convergence_tolerance", o.convergence_tolerance}};
 }

@@ -64,10 +64,12 @@ struct Slam2DOptions {
   // this (rad; least-squares fit) from where it was formed is re-expressed at the rotated point, which is
   // exact for its relative measurements. The gauge prior then gets a leaf of its own that is never joined
   // (when the first step observes nothing, the prior stays in its leaf and no leaf is rotated).
-  // Checks every such leaf each step (O(their positions)): meant for worlds the size of the building.
   double rotate_joined_threshold = 0.0;
   // At most this many rotations a step, the most turned first; the rest wait for later steps (0: no cap).
   int rotate_max_leaves = 0;
+  // At most this many joined leaves fitted a step, taken in turn by leaf id from where the last step
+  // stopped, so that a step's checks are bounded on any map (0: every joined leaf, every step).
+  int rotate_checks_per_step = 0;
   // Record the backend's tree statistics (height, largest node, memory, worst-case cost) after every step.
   // Costs a walk over the tree, outside the timed parts: O(n) per step, so off for the million-landmark run.
   bool record_tree_stats = true;
@@ -89,6 +91,7 @@ struct Slam2DStepRecord {
   double relinearize_seconds = 0;  // UpdateLeaf on the window and on drifted leaves
   int drift_relinearized = 0;      // leaves outside the window relinearised by the fluid policy
   int rotated_leaves = 0;          // joined leaves rotated (rotate_joined_threshold)
+  int rotation_fits = 0;           // joined leaves fitted for their rotation (rotate_checks_per_step)
   double update_seconds = 0;       // Treemap::Update (the QRs)
   double estimate_seconds = 0;     // Treemap::Estimate (back-substitution)
   TreemapWork work;                // the backend's parts of bookkeeping_seconds in this step
@@ -215,7 +218,7 @@ class Slam2DDriver {
     std::vector<int> xs;         // the first ids of the leaf's positions (x; y is the next id)
     std::vector<Vector2> point;  // where they were when the leaf was formed, rotated with the leaf since
   };
-  int RotateJoinedLeaves();
+  int RotateJoinedLeaves(int* fitted);  // returns the leaves rotated; `fitted`: the leaves fitted
   int AddGaugeLeaf(int pose_variable, const SE2& x, const SE2& mean);
 
   Slam2DOptions options_;
@@ -235,9 +238,10 @@ class Slam2DDriver {
   std::vector<int> refreshed_;
   std::vector<int> pending_;  // drifted (or erroneous) leaves left over by relinearize_max_leaves
   bool refreshed_all_ = false;
-  std::unordered_map<int, JoinedFrame> joined_;  // rotate_joined_threshold: joined leaf id -> its frame
-  int scanned_leaf_ids_ = 0;                     // leaf ids below this were looked at for new joined leaves
-  int gauge_leaf_ = -1;                          // the prior's own leaf (rotate_joined_threshold)
+  std::map<int, JoinedFrame> joined_;  // rotate_joined_threshold: joined leaf id -> its frame
+  int scanned_leaf_ids_ = 0;           // leaf ids below this were looked at for new joined leaves
+  int rotation_cursor_ = 0;            // rotate_checks_per_step: the first leaf id the next step fits
+  int gauge_leaf_ = -1;                // the prior's own leaf (rotate_joined_threshold)
   int last_pose_ = -1;
   int next_var_ = 0;
   Slam2DStats counts_;
