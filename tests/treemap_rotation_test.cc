@@ -9,6 +9,7 @@
 #include <cstdio>
 
 #include "loopbench/ceres/ground_truth.h"
+#include "loopbench/model/quality.h"
 #include "loopbench/model/step.h"
 #include "loopbench/sim/building.h"
 #include "loopbench/testing/dense_reference.h"
@@ -19,21 +20,22 @@ namespace {
 
 struct PolicyResult {
   double landmark_rms = 0.0;  // to the optimum, m
+  double aligned_rms = 0.0;   // the same after the rigid motion that fits the map best onto the optimum
   std::int64_t rotated = 0;
   double dense_difference = 0.0;  // largest |treemap - dense solve of the same leaves|
   int most_in_a_step = 0;
   int most_fits_in_a_step = 0;
 };
 
-PolicyResult Drive(const Problem2D& world, const Problem2D& optimum, double rotate, bool dense, int cap = 0,
-                   int fits = 0) {
+PolicyResult Drive(const std::vector<Step>& steps, const Problem2D& optimum, double rotate, bool dense,
+                   int cap = 0, int fits = 0) {
   Slam2DOptions o;  // landmark SLAM defaults: old poses marginalised by joins
   o.rotate_joined_threshold = rotate;
   o.rotate_max_leaves = cap;
   o.rotate_checks_per_step = fits;
   o.record_tree_stats = false;
   Slam2DDriver driver(o);
-  for (const Step& step : RobotSteps(world)) driver.Step(step);
+  for (const Step& step : steps) driver.Step(step);
   driver.EstimateAll();
   PolicyResult run;
   for (size_t j = 0; j < optimum.points.size(); ++j) {
@@ -41,6 +43,12 @@ PolicyResult Drive(const Problem2D& world, const Problem2D& optimum, double rota
         (driver.LandmarkEstimate(static_cast<int>(j)) - optimum.points[j].estimate).squaredNorm();
   }
   run.landmark_rms = std::sqrt(run.landmark_rms / static_cast<double>(optimum.points.size()));
+  std::vector<Vector2> map, best;
+  for (size_t j = 0; j < optimum.points.size(); ++j) {
+    map.push_back(driver.LandmarkEstimate(static_cast<int>(j)));
+    best.push_back(optimum.points[j].estimate);
+  }
+  run.aligned_rms = AlignedRms(map, best);
   run.rotated = driver.stats().rotated_leaves;
   for (const Slam2DStepRecord& r : driver.trace()) {
     run.most_in_a_step = std::max(run.most_in_a_step, r.rotated_leaves);
@@ -61,17 +69,21 @@ TEST(JoinedLeafRotation, BringsTheMarginalisedBuildingMapNearTheOptimum) {
   Problem2D optimum = world.problem;
   ASSERT_TRUE(SolveGroundTruth(GroundTruthOptions{}, &optimum).best().converged);
 
-  const PolicyResult frozen = Drive(world.problem, optimum, 0.0, false);
-  const PolicyResult rotated = Drive(world.problem, optimum, 0.01, true);
-  std::printf("landmarks to the optimum, RMS: frozen %.4f m, rotated %.4f m (%lld rotations)\n",
-              frozen.landmark_rms, rotated.landmark_rms, static_cast<long long>(rotated.rotated));
+  const std::vector<Step> steps = RobotSteps(world.problem);
+  const PolicyResult frozen = Drive(steps, optimum, 0.0, false);
+  const PolicyResult rotated = Drive(steps, optimum, 0.01, true);
+  std::printf(
+      "landmarks to the optimum, RMS: frozen %.4f m, rotated %.4f m (%lld rotations); aligned %.4f m, %.4f "
+      "m\n",
+      frozen.landmark_rms, rotated.landmark_rms, static_cast<long long>(rotated.rotated), frozen.aligned_rms,
+      rotated.aligned_rms);
   EXPECT_EQ(frozen.rotated, 0);
   EXPECT_GT(rotated.rotated, 0);
   EXPECT_LT(rotated.landmark_rms, frozen.landmark_rms / 3);
   EXPECT_LT(rotated.dense_difference, 1e-9);
 
   // A cap bounds the rotations a step; the rest follow in later steps.
-  const PolicyResult capped = Drive(world.problem, optimum, 0.01, false, 3);
+  const PolicyResult capped = Drive(steps, optimum, 0.01, false, 3);
   EXPECT_GT(rotated.most_in_a_step, 3);
   EXPECT_EQ(capped.most_in_a_step, 3);
   EXPECT_LT(capped.landmark_rms, frozen.landmark_rms / 2);
@@ -79,13 +91,30 @@ TEST(JoinedLeafRotation, BringsTheMarginalisedBuildingMapNearTheOptimum) {
               static_cast<long long>(capped.rotated));
 
   // Fitting at most 8 joined leaves a step, in turn, bounds the checks and still reaches every leaf.
-  const PolicyResult in_turn = Drive(world.problem, optimum, 0.01, true, 0, 8);
+  const PolicyResult in_turn = Drive(steps, optimum, 0.01, true, 0, 8);
   EXPECT_GT(rotated.most_fits_in_a_step, 8);
   EXPECT_EQ(in_turn.most_fits_in_a_step, 8);
   EXPECT_LT(in_turn.landmark_rms, frozen.landmark_rms / 3);
   EXPECT_LT(in_turn.dense_difference, 1e-9);
   std::printf("8 fits a step: %.4f m (%lld rotations)\n", in_turn.landmark_rms,
               static_cast<long long>(in_turn.rotated));
+}
+
+TEST(JoinedLeafRotation, WorksWhenTheFirstStepObservesNothing) {
+  // The first step's leaf is then the prior alone, and it becomes the gauge leaf that is never joined.
+  const BuildingWorld world = GenerateBuilding(BuildingOptions{});
+  Problem2D optimum = world.problem;
+  ASSERT_TRUE(SolveGroundTruth(GroundTruthOptions{}, &optimum).best().converged);
+  std::vector<Step> steps = RobotSteps(world.problem);
+  ASSERT_FALSE(steps.front().observations.empty());
+  steps.front().observations.clear();
+  const PolicyResult frozen = Drive(steps, optimum, 0.0, false);
+  const PolicyResult rotated = Drive(steps, optimum, 0.01, true);
+  std::printf("first step blind, aligned RMS: frozen %.4f m, rotated %.4f m (%lld rotations)\n",
+              frozen.aligned_rms, rotated.aligned_rms, static_cast<long long>(rotated.rotated));
+  EXPECT_GT(rotated.rotated, 0);
+  EXPECT_LT(rotated.aligned_rms, frozen.aligned_rms / 3);
+  EXPECT_LT(rotated.dense_difference, 1e-9);
 }
 
 TEST(JoinedLeafRotation, RejectsANegativeThreshold) {

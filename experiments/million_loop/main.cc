@@ -33,6 +33,13 @@ int main(int argc, char** argv) {
   app.add_option("--storage", storage, "Precision the node factors are stored in (arithmetic stays double)")
       ->check(CLI::IsMember({"double", "float"}))
       ->capture_default_str();
+  app.add_option("--rotate-joined", o.rotate_joined,
+                 "Rotate joined leaves whose positions turned more than this (rad), exactly (0: off)")
+      ->capture_default_str();
+  app.add_option("--rotate-max-leaves", o.rotate_max_leaves, "At most this many rotations a step (0: no cap)")
+      ->capture_default_str();
+  app.add_option("--rotate-checks", o.rotate_checks, "Fit at most this many joined leaves a step (0: all)")
+      ->capture_default_str();
   app.add_option("--checkpoint-seconds", o.checkpoint_seconds,
                  "Write million_loop.partial.json this often (0: never)")
       ->capture_default_str();

@@ -42,6 +42,9 @@ Slam2DOptions DriverOptions(const Options& o) {
   d.first_pose_covariance = o.first_pose_variance * Matrix3::Identity();
   d.backend.budget_factor = o.budget_factor;
   d.backend.storage = o.storage;
+  d.rotate_joined_threshold = o.rotate_joined;
+  d.rotate_max_leaves = o.rotate_max_leaves;
+  d.rotate_checks_per_step = o.rotate_checks;
   d.step_estimate = Slam2DOptions::StepEstimate::kLevel;
   d.keep_measurements = false;
   d.record_tree_stats = false;  // O(n) per step; walked every memory_walk_every steps instead
@@ -78,6 +81,8 @@ bool Options::IsValid(std::string* error) const {
   if (!(sparsification_distance >= 0)) return fail("sparsification distance must be >= 0");
   if (!(first_pose_variance > 0)) return fail("first-pose variance must be > 0");
   if (!(budget_factor >= 0)) return fail("budget factor must be >= 0");
+  if (!(rotate_joined >= 0) || rotate_max_leaves < 0 || rotate_checks < 0)
+    return fail("rotation options must be >= 0");
   if (checkpoint_seconds < 0) return fail("checkpoint seconds must be >= 0");
   if (block < 1) return fail("block must be >= 1");
   if (full_estimate_every < 0) return fail("full-estimate-every must be >= 0");
@@ -102,6 +107,9 @@ json ToJson(const Options& o) {
           {"first_pose_variance", o.first_pose_variance},
           {"budget_factor", o.budget_factor},
           {"storage", o.storage == TreemapOptions::Storage::kFloat ? "float" : "double"},
+          {"rotate_joined", o.rotate_joined},
+          {"rotate_max_leaves", o.rotate_max_leaves},
+          {"rotate_checks", o.rotate_checks},
           {"checkpoint_seconds", o.checkpoint_seconds},
           {"block", o.block},
           {"full_estimate_every", o.full_estimate_every},
@@ -335,6 +343,7 @@ Result Run(const Options& o) {
                    {"poses_dropped", ds.dropped_poses},
                    {"poses_sparsified", ds.sparsified_poses},
                    {"frames_written", frames.written()},
+                   {"rotated_leaves", ds.rotated_leaves},
                    {"backend", ToJson(ds.backend)}};
   const LoopEvent* final_loop = nullptr;
   for (const LoopEvent& e : events) {

@@ -26,6 +26,11 @@ struct Options {
   double first_pose_variance = 1e-4;
   double budget_factor = 2.0;  // TreemapOptions::budget_factor (the optimiser's per-step effort)
   TreemapOptions::Storage storage = TreemapOptions::Storage::kDouble;  // the factors' precision
+  // Exact rotation of joined leaves (Slam2DOptions::rotate_joined_threshold, rad; 0 off), at most
+  // rotate_max_leaves a step (0: no cap), fitting at most rotate_checks leaves a step (0: all).
+  double rotate_joined = 0.0;
+  int rotate_max_leaves = 0;
+  int rotate_checks = 64;
   // Reporting.
   int block = 200;                // steps per row (the original's .dat rows)
   int full_estimate_every = 1;    // time a full estimate at every k-th waypoint; 0: only at the end

@@ -163,13 +163,15 @@ const Slam2DStepRecord& Slam2DDriver::Step(const loopbench::Step& step) {
   }
 
   const bool gauge = counts_.steps == 0;
-  // A first step that measures nothing would leave its own leaf empty: the prior then stays in it.
-  if (gauge && options_.rotate_joined_threshold > 0 && !step.observations.empty()) {
-    gauge_leaf_ = AddGaugeLeaf(pv, x, step.first_pose);
-  }
-  RawLeaf raw{step.pose, gauge && gauge_leaf_ < 0, step.first_pose, step.links, step.observations, {}, {},
-              {}};
-  const int id = treemap_.AddLeaf(Relinearize(&raw), options_.window == 0);
+  // With rotation the prior gets a leaf that is never integrable. A first step that measures nothing would
+  // leave its own leaf empty: its leaf, the prior alone, is then that leaf.
+  const bool rotating = options_.rotate_joined_threshold > 0;
+  if (gauge && rotating && !step.observations.empty()) gauge_leaf_ = AddGaugeLeaf(pv, x, step.first_pose);
+  const bool prior_here = gauge && gauge_leaf_ < 0;
+  RawLeaf raw{step.pose, prior_here, step.first_pose, step.links, step.observations, {}, {}, {}};
+  const bool gauge_here = prior_here && rotating;
+  const int id = treemap_.AddLeaf(Relinearize(&raw), options_.window == 0 && !gauge_here);
+  if (gauge_here) gauge_leaf_ = id;
   if (options_.fluid() && (options_.window > 0 || options_.keep_measurements)) {
     for (int v : raw.variables) {
       const int owner = owner_[static_cast<size_t>(v)];
@@ -181,7 +183,7 @@ const Slam2DStepRecord& Slam2DDriver::Step(const loopbench::Step& step) {
   if (options_.window > 0 || options_.keep_measurements) raw_.emplace(id, std::move(raw));
   if (options_.window > 0) window_.push_back(id);
   while (static_cast<int>(window_.size()) > options_.window) {
-    treemap_.SetIntegrable(window_.front(), true);
+    if (window_.front() != gauge_leaf_) treemap_.SetIntegrable(window_.front(), true);
     if (!options_.keep_measurements) raw_.erase(window_.front());
     window_.pop_front();
   }

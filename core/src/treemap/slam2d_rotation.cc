@@ -23,9 +23,6 @@ int Slam2DDriver::AddGaugeLeaf(int pose_variable, const SE2& x, const SE2& mean)
 }
 
 int Slam2DDriver::RotateJoinedLeaves(int* fitted) {
-  // A first step that observed nothing kept the prior in its own leaf, which joins may spread: rotating any
-  // leaf could then move the gauge, so nothing is rotated.
-  if (gauge_leaf_ < 0) return 0;
   auto kind = [this](int v) {
     const int owner = owner_[static_cast<size_t>(v)];
     const int first = owner % 2 == 0 ? pose_var_[static_cast<size_t>(owner / 2)]
