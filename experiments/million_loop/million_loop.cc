@@ -249,12 +249,14 @@ Result Run(const Options& o) {
     if (ms.waypoint) {
       ++waypoints;
       if (o.full_estimate_every > 0 && waypoints % o.full_estimate_every == 0) {
-        const double f0 = experiments::ThreadCpuSeconds();
+        const double f0 = experiments::ThreadCpuSeconds(), fw = experiments::WallSeconds();
         const int estimated = driver.EstimateAll();
         full_estimates.push_back({{"step", t},
                                   {"landmarks", world.stats().landmarks},
                                   {"estimated_variables", estimated},
-                                  {"cpu_ms", 1e3 * (experiments::ThreadCpuSeconds() - f0)}});
+                                  {"cpu_ms", 1e3 * (experiments::ThreadCpuSeconds() - f0)},
+                                  {"wall_start", fw},
+                                  {"wall_ms", 1e3 * (experiments::WallSeconds() - fw)}});
       }
     }
     if ((t + 1) % o.memory_walk_every == 0) walk(t);
@@ -354,6 +356,11 @@ Result Run(const Options& o) {
       final_loop ? events_json[static_cast<size_t>(final_loop - events.data())] : json(nullptr);
   out["loop_events"] = events_json;
   out["slow_steps"] = slow.ToJson(monitor);
+  for (json& f : full_estimates) {  // the stalls seen while each full estimate ran
+    const double from = f["wall_start"].get<double>();
+    f["stall_ms"] = 1e3 * monitor.Overlap(from, from + 1e-3 * f["wall_ms"].get<double>());
+    f.erase("wall_start");
+  }
   out["blocks"] = rows;
   out["full_estimates"] = full_estimates;
   out["memory_walks"] = walks;
