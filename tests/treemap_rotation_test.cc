@@ -117,6 +117,26 @@ TEST(JoinedLeafRotation, WorksWhenTheFirstStepObservesNothing) {
   EXPECT_LT(rotated.dense_difference, 1e-9);
 }
 
+TEST(JoinedLeafRotation, FitsOnlyLeavesTheLastEstimateWroteWhole) {
+  // With several levels the step estimate covers the current one only, so only the joined leaves whose
+  // positions the last estimate wrote whole are fitted. The building told as two levels, switched every
+  // 400 steps: rotation still brings the map closer to the optimum (here the rule skips leaves that would
+  // have helped; on the multi-story million worlds it is what keeps rotation from doing harm, measured
+  // in docs/treemap.md §1.11, too slow for a test).
+  const BuildingWorld world = GenerateBuilding(BuildingOptions{});
+  Problem2D optimum = world.problem;
+  ASSERT_TRUE(SolveGroundTruth(GroundTruthOptions{}, &optimum).best().converged);
+  std::vector<Step> steps = RobotSteps(world.problem);
+  for (size_t k = 0; k < steps.size(); ++k) steps[k].level = static_cast<int>(k / 400 % 2);
+  const PolicyResult frozen = Drive(steps, optimum, 0.0, false);
+  const PolicyResult rotated = Drive(steps, optimum, 0.01, true, 0, 16);
+  std::printf("two levels, aligned RMS: frozen %.4f m, rotated %.4f m (%lld rotations)\n", frozen.aligned_rms,
+              rotated.aligned_rms, static_cast<long long>(rotated.rotated));
+  EXPECT_GT(rotated.rotated, 0);
+  EXPECT_LT(rotated.aligned_rms, 0.8 * frozen.aligned_rms);
+  EXPECT_LT(rotated.dense_difference, 1e-9);
+}
+
 TEST(JoinedLeafRotation, RejectsANegativeThreshold) {
   Slam2DOptions o;
   o.rotate_joined_threshold = -0.1;

@@ -117,6 +117,7 @@ int Slam2DDriver::NewVariables(int count, int owner, int level) {
   next_var_ += count;
   estimate_.resize(static_cast<size_t>(next_var_), std::numeric_limits<double>::quiet_NaN());
   owner_.resize(static_cast<size_t>(next_var_), owner);
+  if (options_.rotate_joined_threshold > 0) fresh_.resize(static_cast<size_t>(next_var_), counts_.steps);
   std::vector<int>& level_vars = level_vars_[level];
   for (int v = base; v < next_var_; ++v) level_vars.push_back(v);
   return base;
@@ -409,6 +410,7 @@ int Slam2DDriver::EstimateVariables(std::vector<int> variables) {
   const std::vector<double> values = treemap_.Estimate(variables);
   for (size_t i = 0; i < variables.size(); ++i) estimate_[static_cast<size_t>(variables[i])] = values[i];
   NoteRefreshed(variables);
+  MarkFresh(variables);
   return static_cast<int>(values.size());
 }
 
@@ -430,6 +432,7 @@ int Slam2DDriver::StepEstimate(int level) {
     const std::vector<double> values = treemap_.Estimate(merged);
     for (size_t i = 0; i < merged.size(); ++i) estimate_[static_cast<size_t>(merged[i])] = values[i];
     NoteRefreshed(merged);
+    MarkFresh(merged);
     return static_cast<int>(merged.size());
   }
   return EstimateVariables(std::move(vars));
@@ -447,6 +450,7 @@ int Slam2DDriver::EstimateAll() {
     refreshed_all_ = true;
     refreshed_.clear();
   }
+  if (options_.rotate_joined_threshold > 0) std::fill(fresh_.begin(), fresh_.end(), counts_.steps);
   return count;
 }
 

@@ -22,6 +22,24 @@ int Slam2DDriver::AddGaugeLeaf(int pose_variable, const SE2& x, const SE2& mean)
   return treemap_.AddLeaf(builder.Build(), /*integrable=*/false);
 }
 
+void Slam2DDriver::MarkFresh(const std::vector<int>& variables) {
+  if (options_.rotate_joined_threshold <= 0) return;
+  for (int v : variables) fresh_[static_cast<size_t>(v)] = counts_.steps;
+}
+
+// A sparsification takes variables out of a leaf in place: they leave its frame too.
+void Slam2DDriver::DropUnused(JoinedFrame* frame) const {
+  size_t kept = 0;
+  for (size_t i = 0; i < frame->xs.size(); ++i) {
+    if (treemap_.UseCount(frame->xs[i]) == 0) continue;
+    frame->xs[kept] = frame->xs[i];
+    if (frame->anchored) frame->point[kept] = frame->point[i];
+    ++kept;
+  }
+  frame->xs.resize(kept);
+  if (frame->anchored) frame->point.resize(kept);
+}
+
 int Slam2DDriver::RotateJoinedLeaves(int* fitted) {
   auto kind = [this](int v) {
     const int owner = owner_[static_cast<size_t>(v)];
@@ -36,6 +54,12 @@ int Slam2DDriver::RotateJoinedLeaves(int* fitted) {
     for (int x : xs) p.emplace_back(estimate_[static_cast<size_t>(x)], estimate_[static_cast<size_t>(x) + 1]);
     return p;
   };
+  const int last = counts_.steps - 1;  // the previous step's estimate (Step counted this one already)
+  auto fresh = [this, last](const std::vector<int>& xs) {
+    return std::all_of(xs.begin(), xs.end(), [this, last](int x) {
+      return fresh_[static_cast<size_t>(x)] >= last && fresh_[static_cast<size_t>(x) + 1] >= last;
+    });
+  };
   // Leaves given out since the last call that the driver did not add are joined or sparsified ones.
   const int bound = treemap_.leaf_id_bound();
   for (int id = scanned_leaf_ids_; id < bound; ++id) {
@@ -44,7 +68,6 @@ int Slam2DDriver::RotateJoinedLeaves(int* fitted) {
     for (int v : treemap_.LeafVariables(id)) {
       if (kind(v) == VariableKind::kPositionX) frame.xs.push_back(v);
     }
-    frame.point = positions(frame.xs);
     joined_.emplace(id, std::move(frame));
   }
   scanned_leaf_ids_ = bound;
@@ -61,8 +84,19 @@ int Slam2DDriver::RotateJoinedLeaves(int* fitted) {
       it = joined_.erase(it);
       continue;
     }
-    const double phi = FitRotation(it->second.point, positions(it->second.xs));
-    if (std::abs(phi) > options_.rotate_joined_threshold) turned.emplace_back(phi, it->first);
+    // Only a leaf whose positions the last estimate wrote together is fitted, or anchored: with the
+    // per-level estimate, the others mix positions estimated at different times.
+    JoinedFrame& frame = it->second;
+    DropUnused(&frame);
+    if (fresh(frame.xs)) {
+      if (!frame.anchored) {
+        frame.point = positions(frame.xs);
+        frame.anchored = true;
+      } else {
+        const double phi = FitRotation(frame.point, positions(frame.xs));
+        if (std::abs(phi) > options_.rotate_joined_threshold) turned.emplace_back(phi, it->first);
+      }
+    }
     ++it, ++checked;
   }
   rotation_cursor_ = it == joined_.end() ? 0 : it->first;

@@ -215,10 +215,14 @@ class Slam2DDriver {
   void ForgetJoinedLeaves();
   // rotate_joined_threshold (slam2d_rotation.cc).
   struct JoinedFrame {
-    std::vector<int> xs;         // the first ids of the leaf's positions (x; y is the next id)
-    std::vector<Vector2> point;  // where they were when the leaf was formed, rotated with the leaf since
+    std::vector<int> xs;  // the first ids of the leaf's positions (x; y is the next id)
+    std::vector<Vector2>
+        point;              // where they were when first all estimated together, rotated with the leaf since
+    bool anchored = false;  // point is set
   };
   int RotateJoinedLeaves(int* fitted);  // returns the leaves rotated; `fitted`: the leaves fitted
+  void MarkFresh(const std::vector<int>& variables);  // just written by an estimate
+  void DropUnused(JoinedFrame* frame) const;
   int AddGaugeLeaf(int pose_variable, const SE2& x, const SE2& mean);
 
   Slam2DOptions options_;
@@ -241,7 +245,10 @@ class Slam2DDriver {
   std::map<int, JoinedFrame> joined_;  // rotate_joined_threshold: joined leaf id -> its frame
   int scanned_leaf_ids_ = 0;           // leaf ids below this were looked at for new joined leaves
   int rotation_cursor_ = 0;            // rotate_checks_per_step: the first leaf id the next step fits
-  int gauge_leaf_ = -1;                // the prior's own leaf (rotate_joined_threshold)
+  // rotate_joined_threshold: scalar id -> the step count when an estimate last wrote it (the previous
+  // step's estimate and any made since carry counts_.steps - 1 while a step rotates).
+  std::vector<int> fresh_;
+  int gauge_leaf_ = -1;  // the prior's own leaf (rotate_joined_threshold)
   int last_pose_ = -1;
   int next_var_ = 0;
   Slam2DStats counts_;
