@@ -108,6 +108,7 @@ void Slam2DDriver::Reserve(int poses, int landmarks) {
   landmark_var_.reserve(l);
   owner_.reserve(variables);
   estimate_.reserve(variables);
+  if (options_.rotate_joined_threshold > 0) fresh_.reserve(variables);
   // A leaf per step, and each join makes one more.
   treemap_.Reserve(static_cast<int>(variables), 2 * poses + 16);
 }
