@@ -89,11 +89,12 @@ struct PolicyRun {
 // the poses (and what they first see) is level 1, so the steps there estimate only level 1 and the window.
 // `error` > 0: the linearisation-error trigger (relinearize_error) instead of the threshold.
 PolicyRun Solve(const Problem2D& problem, const Problem2D& optimum, double threshold, int rounds,
-                bool two_levels = false, int max_leaves = 0, double error = 0.0) {
+                bool two_levels = false, int max_leaves = 0, double error = 0.0, double max_drift = 0.0) {
   Slam2DOptions o;
   o.marginalize_poses = false;
   o.relinearize_threshold = threshold;
   o.relinearize_error = error;
+  o.relinearize_max_drift = max_drift;
   o.relinearize_max_leaves = max_leaves;
   Slam2DDriver driver(o);
   for (Step step : RobotSteps(problem)) {
@@ -204,6 +205,22 @@ TEST(FluidRelinearisation, ErrorTriggerReachesCeresOptimumOnABiasedLoop) {
   EXPECT_LT(spaced.error, 0.1 * frozen.error);
   std::printf("checks spaced by 0.05: %.3g, %lld drift relinearisations\n", spaced.error,
               static_cast<long long>(spaced.stats.drift_relinearizations));
+}
+
+// An error bound too coarse to fire leaves the map frozen; relinearize_max_drift then relinearises what the
+// error misses, leaf for leaf as the metric threshold of the same size does.
+TEST(FluidRelinearisation, MaxDriftRelinearisesWhatTheErrorMisses) {
+  const Problem2D problem = BiasedLoop();
+  const Problem2D optimum = CeresOptimum(problem);
+  const PolicyRun frozen = Solve(problem, optimum, 0.0, 0);
+  const PolicyRun blind = Solve(problem, optimum, 0.0, 3, false, 0, 1e300);
+  EXPECT_EQ(blind.stats.drift_relinearizations, 0);
+  EXPECT_EQ(blind.error, frozen.error);
+  const PolicyRun both = Solve(problem, optimum, 0.0, 3, false, 0, 1e300, 1e-9);
+  const PolicyRun metric = Solve(problem, optimum, 1e-9, 3);
+  EXPECT_LT(both.error, 1e-6) << "frozen error " << frozen.error;
+  EXPECT_EQ(both.stats.drift_relinearizations, metric.stats.drift_relinearizations);
+  EXPECT_EQ(both.error, metric.error);
 }
 
 // Three hand-made steps, every leaf frozen at its first linearisation (window 0): pose 1 with odometry and a
@@ -319,6 +336,11 @@ TEST(FluidRelinearisation, RejectsABadErrorBound) {
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_THROW(Slam2DDriver{o}, std::invalid_argument);
   o.relinearize_error = 0.1;
+  ASSERT_TRUE(o.IsValid(&why)) << why;
+  o.relinearize_max_drift = -1.0;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("relinearize_max_drift"), std::string::npos) << why;
+  o.relinearize_max_drift = 1.0;
   o.relinearize_threshold = 0.1;  // with an error bound, the threshold spaces the checks
   EXPECT_TRUE(o.IsValid(&why)) << why;
 }

@@ -43,19 +43,20 @@ struct SolveCommandOptions {
   int relinearize = 0;                // treemap: Gauss-Newton passes after the last step
   // treemap: relinearise leaves that drifted past this each step (0 off)
   double relinearize_threshold = 0;
-  double relinearize_error = 0;    // treemap: ... or whose linearisation error passed this (0 off)
-  double rotate_joined = 0;        // treemap: rotate joined leaves turned more than this (rad; 0 off)
-  int rotate_max_leaves = 0;       // treemap: at most this many rotations a step (0: no cap)
-  int rotate_checks = 0;           // treemap: at most this many joined leaves fitted a step (0: all)
-  int relinearize_max_leaves = 0;  // treemap: at most this many of those a step (0: no cap)
-  bool marginalize_poses = false;  // treemap: let joins drop old poses (the original's memory behaviour)
-  std::string storage = "double";  // treemap: factor storage, double | float (TreemapOptions::Storage)
-  bool polish = false;             // run ceres from the engine's result
-  bool quality = false;            // judge the map against the optimum of the same data (report "quality")
-  std::string frames;              // iterative engines: write map frames (PNG) into this directory
-  int every = 1;                   // a frame every this many iterations (and the last)
-  std::string frames_truth;        // treemap frames: ground truth drawn underneath (same ids), optional
-  std::string frames_plan;         // treemap frames: floor-plan JSON drawn underneath, optional
+  double relinearize_error = 0;      // treemap: ... or whose linearisation error passed this (0 off)
+  double relinearize_max_drift = 0;  // treemap: with the error, relinearise anyway past this (0 off)
+  double rotate_joined = 0;          // treemap: rotate joined leaves turned more than this (rad; 0 off)
+  int rotate_max_leaves = 0;         // treemap: at most this many rotations a step (0: no cap)
+  int rotate_checks = 0;             // treemap: at most this many joined leaves fitted a step (0: all)
+  int relinearize_max_leaves = 0;    // treemap: at most this many of those a step (0: no cap)
+  bool marginalize_poses = false;    // treemap: let joins drop old poses (the original's memory behaviour)
+  std::string storage = "double";    // treemap: factor storage, double | float (TreemapOptions::Storage)
+  bool polish = false;               // run ceres from the engine's result
+  bool quality = false;              // judge the map against the optimum of the same data (report "quality")
+  std::string frames;                // iterative engines: write map frames (PNG) into this directory
+  int every = 1;                     // a frame every this many iterations (and the last)
+  std::string frames_truth;          // treemap frames: ground truth drawn underneath (same ids), optional
+  std::string frames_plan;           // treemap frames: floor-plan JSON drawn underneath, optional
   int threads = 1;
   double function_tolerance = 1e-12;  // gn, auto: stop when a step lowers chi2 by less than this fraction
   int sgd_iterations = 300;           // auto: at most this many SGD passes before gn

@@ -124,6 +124,12 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   solve_cmd
+      ->add_option("--relinearize-max-drift", solve.relinearize_max_drift,
+                   "treemap: with --relinearize-error, relinearise a leaf anyway once a variable is more "
+                   "than this (m, rad) from its linearisation point (0: off)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  solve_cmd
       ->add_option("--relinearize-max-leaves", solve.relinearize_max_leaves,
                    "treemap: at most this many of those a step, the most drifted first (0: no cap)")
       ->check(CLI::NonNegativeNumber)

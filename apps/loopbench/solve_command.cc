@@ -57,6 +57,7 @@ EngineOptions MakeEngineOptions(const SolveCommandOptions& o) {
   t.final_relinearizations = o.relinearize;
   t.driver.relinearize_threshold = o.relinearize_threshold;
   t.driver.relinearize_error = o.relinearize_error;
+  t.driver.relinearize_max_drift = o.relinearize_max_drift;
   t.driver.rotate_joined_threshold = o.rotate_joined;
   t.driver.rotate_max_leaves = o.rotate_max_leaves;
   t.driver.rotate_checks_per_step = o.rotate_checks;

@@ -41,6 +41,9 @@ bool Slam2DOptions::IsValid(std::string* error) const {
   if (!(relinearize_error >= 0.0) || !std::isfinite(relinearize_error)) {
     return fail("relinearize_error must be finite and >= 0");
   }
+  if (!(relinearize_max_drift >= 0.0) || !std::isfinite(relinearize_max_drift)) {
+    return fail("relinearize_max_drift must be finite and >= 0");
+  }
   if (relinearize_max_leaves < 0) return fail("relinearize_max_leaves must be >= 0");
   if (!(rotate_joined_threshold >= 0.0) || !std::isfinite(rotate_joined_threshold)) {
     return fail("rotate_joined_threshold must be finite and >= 0");
@@ -331,6 +334,11 @@ int Slam2DDriver::RelinearizeDrifted() {
     if (options_.relinearize_error <= 0) {
       const double drift = Drift(raw, raw.point);
       if (drift > options_.relinearize_threshold) drifted.emplace_back(drift, id);
+      return;
+    }
+    // Past relinearize_max_drift from the linearisation point the leaf goes first, whatever its error.
+    if (options_.relinearize_max_drift > 0 && Drift(raw, raw.point) > options_.relinearize_max_drift) {
+      drifted.emplace_back(std::numeric_limits<double>::max(), id);
       return;
     }
     // The error is checked once the variables moved more than relinearize_threshold since its last check

@@ -74,6 +74,7 @@ nlohmann::json ToJson(const TreemapSolveOptions& o) {
       {"keep_measurements", d.keep_measurements},
       {"relinearize_threshold", d.relinearize_threshold},
       {"relinearize_error", d.relinearize_error},
+      {"relinearize_max_drift", d.relinearize_max_drift},
       {"relinearize_max_leaves", d.relinearize_max_leaves},
       {"rotate_joined_threshold", d.rotate_joined_threshold},
       {"rotate_max_leaves", d.rotate_max_leaves},

@@ -55,6 +55,10 @@ struct Slam2DOptions {
   // only spaces the checks: a leaf's error is evaluated once its variables moved more than that (m or rad)
   // since its last check or linearisation (0: whenever they moved).
   double relinearize_error = 0.0;
+  // With relinearize_error: a held leaf is relinearised anyway once one of its variables is more than this
+  // (m or rad) from its linearisation point, so that a soft mode the error does not see still moves the
+  // leaves (0: no such bound).
+  double relinearize_max_drift = 0.0;
   // At most this many such leaves a step, the most drifted (or erroneous) first; the rest wait for the next
   // (0: no cap).
   int relinearize_max_leaves = 0;
