@@ -25,6 +25,7 @@ struct PolicyResult {
   double dense_difference = 0.0;  // largest |treemap - dense solve of the same leaves|
   int most_in_a_step = 0;
   int most_fits_in_a_step = 0;
+  std::size_t leaf_bytes = 0;  // the leaves' rows at the end (joined leaves free theirs once factored)
 };
 
 PolicyResult Drive(const std::vector<Step>& steps, const Problem2D& optimum, double rotate, bool dense,
@@ -50,6 +51,7 @@ PolicyResult Drive(const std::vector<Step>& steps, const Problem2D& optimum, dou
   }
   run.aligned_rms = AlignedRms(map, best);
   run.rotated = driver.stats().rotated_leaves;
+  run.leaf_bytes = driver.treemap().stats().leaf_bytes;
   for (const Slam2DStepRecord& r : driver.trace()) {
     run.most_in_a_step = std::max(run.most_in_a_step, r.rotated_leaves);
     run.most_fits_in_a_step = std::max(run.most_fits_in_a_step, r.rotation_fits);
@@ -81,6 +83,9 @@ TEST(JoinedLeafRotation, BringsTheMarginalisedBuildingMapNearTheOptimum) {
   EXPECT_GT(rotated.rotated, 0);
   EXPECT_LT(rotated.landmark_rms, frozen.landmark_rms / 3);
   EXPECT_LT(rotated.dense_difference, 1e-9);
+  // A rotated joined leaf frees its rows again once factored, as it did before it turned.
+  EXPECT_LT(rotated.leaf_bytes, 1.5 * static_cast<double>(frozen.leaf_bytes))
+      << "frozen " << frozen.leaf_bytes << " bytes";
 
   // A cap bounds the rotations a step; the rest follow in later steps.
   const PolicyResult capped = Drive(steps, optimum, 0.01, false, 3);

@@ -204,7 +204,11 @@ void Treemap::Impl::UpdateLeaf(int id, TreemapLeaf leaf) {
   ChangeVariables(node, nodes_[node].leaf.variables, leaf.variables);
   Node& n = nodes_[node];
   n.leaf = std::move(leaf);
-  n.compact = n.released = n.rebuilt = false;  // the caller's rows, kept as given
+  // The caller's rows, kept as given. A compact leaf re-expressed (rotated) in at most one row more than
+  // its columns stays compact: its factor, residual row included, holds everything those rows do, so they
+  // are freed again once factored.
+  n.compact = n.compact && n.leaf.a.rows() <= n.leaf.a.cols() + 1;
+  n.released = n.rebuilt = false;
   RefreshLists();
 }
 

@@ -128,8 +128,9 @@ class Treemap {
   // Returns the leaf id (ids are never reused). Throws std::invalid_argument on a malformed leaf. A leaf
   // added integrable may be joined at once, while it is placed: its id is then gone on return.
   int AddLeaf(TreemapLeaf leaf, bool integrable = true);
-  // Replaces a leaf's rows and variables in place (relinearisation). Throws std::out_of_range on an
-  // unknown id, std::invalid_argument on a malformed leaf.
+  // Replaces a leaf's rows and variables in place (relinearisation, rotation). Throws std::out_of_range on
+  // an unknown id, std::invalid_argument on a malformed leaf. A joined leaf given at most one row more
+  // than its columns keeps its rows freed once factored (§1.13).
   void UpdateLeaf(int id, TreemapLeaf leaf);
   void RemoveLeaf(int id);
   // Room for variable ids below `variables` and for `leaves` leaf ids (as std::vector::reserve; optional,
