@@ -135,6 +135,8 @@ pose_graphs() {
     "$lb" solve --engine treemap --quality --in "$m3500" --relinearize 5 --out "$scratch/m_r.g2o" > "$d/M3500_window3_relinearize5.json"
   [ "$quick" = yes ] || "$lb" solve --engine treemap --quality --in "$m3500" --relinearize-threshold 1 \
     --out "$scratch/m_t.g2o" > "$d/M3500_window3_threshold1.json"
+  [ "$quick" = yes ] || "$lb" solve --engine treemap --quality --in "$m3500" --relinearize-error 0.05 \
+    --relinearize-threshold 0.1 --relinearize-max-drift 2 --out "$scratch/m_e.g2o" > "$d/M3500_window3_error_and_drift.json"
   "$lb" solve --engine treemap --quality --in "$intel" --out "$scratch/intel_3.g2o" > "$d/INTEL_window3.json"
   "$lb" solve --engine treemap --quality --in "$intel" --relinearize 2 --out "$scratch/intel_r.g2o" > "$d/INTEL_window3_relinearize2.json"
   rm -rf "$scratch"
