@@ -341,6 +341,10 @@ TEST(FluidRelinearisation, RejectsABadErrorBound) {
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("relinearize_max_drift"), std::string::npos) << why;
   o.relinearize_max_drift = 1.0;
+  o.relinearize_error = 0.0;  // the drift bound without the error trigger would do nothing
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("relinearize_threshold"), std::string::npos) << why;
+  o.relinearize_error = 0.1;
   o.relinearize_threshold = 0.1;  // with an error bound, the threshold spaces the checks
   EXPECT_TRUE(o.IsValid(&why)) << why;
 }

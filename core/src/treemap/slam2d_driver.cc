@@ -44,6 +44,9 @@ bool Slam2DOptions::IsValid(std::string* error) const {
   if (!(relinearize_max_drift >= 0.0) || !std::isfinite(relinearize_max_drift)) {
     return fail("relinearize_max_drift must be finite and >= 0");
   }
+  if (relinearize_max_drift > 0 && !(relinearize_error > 0)) {
+    return fail("relinearize_max_drift needs relinearize_error (alone, use relinearize_threshold)");
+  }
   if (relinearize_max_leaves < 0) return fail("relinearize_max_leaves must be >= 0");
   if (!(rotate_joined_threshold >= 0.0) || !std::isfinite(rotate_joined_threshold)) {
     return fail("rotate_joined_threshold must be finite and >= 0");
