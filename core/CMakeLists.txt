@@ -1,7 +1,14 @@
 # CHOLMOD for the gn engine (libsuitesparse-dev; cmake/FindCHOLMOD.cmake).
 find_package(CHOLMOD REQUIRED)
 
-add_library(loopbench_core STATIC
+# The sanitizer build (not the fuzz build) links core as a shared library: its ~60 test executables would
+# otherwise each carry their own instrumented copy of it, about 11 GB of build tree in all.
+if(LOOPBENCH_SANITIZE AND NOT LOOPBENCH_FUZZ)
+  set(LOOPBENCH_CORE_TYPE SHARED)
+else()
+  set(LOOPBENCH_CORE_TYPE STATIC)
+endif()
+add_library(loopbench_core ${LOOPBENCH_CORE_TYPE}
   src/geometry/se2.cc
   src/model/input_error.cc
   src/model/problem2d.cc
