@@ -1,4 +1,4 @@
-// Treemap on a small world driven again and again: the optimiser's joins (docs/treemap.md §1.9a) keep the
+// Treemap on a small world driven again and again: the optimiser's joins (docs/treemap.md §1.9) keep the
 // tree with the map, and the estimate stays the exact solve of the tree's own leaves.
 
 #include <gtest/gtest.h>
@@ -120,7 +120,7 @@ TEST(TreemapLaps, SparsifiedTreeStaysWithTheMapAndExact) {
 
 // Without sparsification the leaf count stays too, but k does not: each lap leaves a pose shared by the
 // two leaves where the path crosses from one to the other, which only a join of those two leaves could
-// drop exactly (docs/treemap.md §1.9a).
+// drop exactly (docs/treemap.md §1.9).
 TEST(TreemapLaps, DefaultTreeKeepsItsLeavesAndStaysExact) {
   const std::vector<LapStats> laps = Drive(false);
   EXPECT_LE(laps[4].leaves, 1.25 * laps[1].leaves) << Describe(laps);

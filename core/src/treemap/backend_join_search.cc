@@ -1,4 +1,4 @@
-// The joins the optimiser weighs by itself (docs/treemap.md §1.9a): a leaf joined with a neighbouring leaf,
+// The joins the optimiser weighs by itself (docs/treemap.md §1.9): a leaf joined with a neighbouring leaf,
 // its sibling or a leaf elsewhere that shares a variable with it (moved beside it first). A join is priced
 // by the cost model like a move and taken only when it lowers the worst-case cost, since it cannot be undone.
 

@@ -54,7 +54,7 @@ struct TreemapOptions {
   double budget_factor = 2.0;
   // The optimiser weighs joining two integrable leaves (a leaf with its sibling, or with a leaf elsewhere
   // that shares a variable, moved beside it) like a move, and takes a join only when it lowers the
-  // worst-case cost (§1.9a). The joined leaf is priced at join_factor x the cost model of its variables
+  // worst-case cost (§1.9). The joined leaf is priced at join_factor x the cost model of its variables
   // (the original's JOINFACTOR); above 1 joins are rarer. Off: leaves are joined only by JoinSubtree().
   bool join = true;
   double join_factor = 1.0;
