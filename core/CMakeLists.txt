@@ -41,6 +41,7 @@ add_library(loopbench_core ${LOOPBENCH_CORE_TYPE}
   src/treemap/cost_model.cc
   src/treemap/linearize.cc
   src/treemap/slam2d_driver.cc
+  src/treemap/slam2d_relinearize.cc
   src/treemap/slam2d_rotation.cc
   src/treemap/solve.cc
   src/treemap/solve_json.cc

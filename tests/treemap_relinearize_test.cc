@@ -167,6 +167,50 @@ TEST(FluidRelinearisation, SelectiveEstimatesCheckOnlyTheRefreshedVariables) {
               static_cast<long long>(one.stats.drift_relinearizations), settled.final_rounds, settled.error);
 }
 
+// A round misses no leaf: with the error checked on any move (threshold 0), after a round no held leaf's
+// linearisation error is above the bound, checked here over every leaf after every step.
+TEST(FluidRelinearisation, RoundLeavesNoHeldLeafAboveTheErrorBound) {
+  const Problem2D problem = BiasedLoop();
+  for (const bool two_levels : {false, true}) {
+    Slam2DOptions o;
+    o.marginalize_poses = false;
+    o.relinearize_error = 1e-3;
+    Slam2DDriver driver(o);
+    double worst = 0.0;
+    for (Step step : RobotSteps(problem)) {
+      step.level = two_levels && 2 * step.pose >= kPoses ? 1 : 0;
+      driver.Step(step);
+      driver.RelinearizeDrifted();  // at the estimate the step just made
+      for (int id : driver.treemap().LeafIds()) worst = std::max(worst, driver.LinearizationError(id));
+    }
+    EXPECT_LE(worst, o.relinearize_error) << "two levels: " << two_levels;
+    EXPECT_GT(driver.stats().drift_relinearizations, 0);
+    std::printf("%s: largest error after a round %.3g\n", two_levels ? "two levels" : "one level", worst);
+  }
+}
+
+// ... yet examines only the leaves whose variables moved past their margins since their last look, not
+// every held leaf whose variables an estimate wrote (every leaf here: one level, a full estimate a step).
+TEST(FluidRelinearisation, RoundExaminesOnlyLeavesThatMayHaveDrifted) {
+  const Problem2D problem = BiasedLoop();
+  Slam2DOptions o;
+  o.marginalize_poses = false;
+  o.relinearize_error = 1e-3;
+  o.relinearize_threshold = 0.05;
+  Slam2DDriver driver(o);
+  std::int64_t written = 0;  // held leaves using a variable the last estimate wrote, summed over the rounds
+  for (const Step& step : RobotSteps(problem)) {
+    written += static_cast<std::int64_t>(driver.treemap().LeafIds().size());
+    driver.Step(step);
+  }
+  const Slam2DStats stats = driver.stats();
+  EXPECT_GT(stats.drift_relinearizations, 0);
+  EXPECT_LT(stats.drift_checks, 3 * written / 4);  // the map swings at every step of this loop
+  std::printf("%lld leaves examined, %lld written to; %lld relinearised\n",
+              static_cast<long long>(stats.drift_checks), static_cast<long long>(written),
+              static_cast<long long>(stats.drift_relinearizations));
+}
+
 // relinearize_max_leaves bounds the work per step; the leaves left over are done in later steps.
 TEST(FluidRelinearisation, MaxLeavesBoundsTheWorkPerStep) {
   const Problem2D problem = BiasedLoop();

@@ -125,6 +125,10 @@ int Slam2DDriver::NewVariables(int count, int owner, int level) {
   estimate_.resize(static_cast<size_t>(next_var_), std::numeric_limits<double>::quiet_NaN());
   owner_.resize(static_cast<size_t>(next_var_), owner);
   if (options_.rotate_joined_threshold > 0) fresh_.resize(static_cast<size_t>(next_var_), counts_.steps);
+  if (options_.fluid()) {
+    moved_.resize(static_cast<size_t>(next_var_), 0.0);
+    trigger_.resize(static_cast<size_t>(next_var_), std::numeric_limits<double>::infinity());
+  }
   std::vector<int>& level_vars = level_vars_[level];
   for (int v = base; v < next_var_; ++v) level_vars.push_back(v);
   return base;
@@ -176,7 +180,7 @@ const Slam2DStepRecord& Slam2DDriver::Step(const loopbench::Step& step) {
   const bool rotating = options_.rotate_joined_threshold > 0;
   if (gauge && rotating && !step.observations.empty()) gauge_leaf_ = AddGaugeLeaf(pv, x, step.first_pose);
   const bool prior_here = gauge && gauge_leaf_ < 0;
-  RawLeaf raw{step.pose, prior_here, step.first_pose, step.links, step.observations, {}, {}, {}};
+  RawLeaf raw{step.pose, prior_here, step.first_pose, step.links, step.observations, {}, {}, {}, {}, 0.0};
   const bool gauge_here = prior_here && rotating;
   const int id = treemap_.AddLeaf(Relinearize(&raw), options_.window == 0 && !gauge_here);
   if (gauge_here) gauge_leaf_ = id;
@@ -287,114 +291,12 @@ TreemapLeaf Slam2DDriver::Relinearize(RawLeaf* raw) {
       raw->point[i] = estimate_[static_cast<size_t>(leaf.variables[i])];
     }
     if (options_.relinearize_error > 0) raw->checked = raw->point;
+    const double max_drift = options_.relinearize_max_drift;
+    const double threshold = options_.relinearize_threshold;
+    SetMargin(raw,
+              options_.relinearize_error > 0 && max_drift > 0 ? std::min(threshold, max_drift) : threshold);
   }
   return leaf;
-}
-
-double Slam2DDriver::Drift(const RawLeaf& raw, const std::vector<double>& from) const {
-  double drift = 0.0;
-  for (size_t i = 0; i < raw.variables.size(); ++i) {
-    drift = std::max(drift, std::abs(estimate_[static_cast<size_t>(raw.variables[i])] - from[i]));
-  }
-  return drift;
-}
-
-double Slam2DDriver::LinearizationError(int leaf_id, const RawLeaf& raw) const {
-  // The frozen rows are A x - b = r(x0) + J (x - x0); rows rebuilt at x give r(x) = A' x - b' (linearize.h).
-  const TreemapLeaf& frozen = treemap_.leaf(leaf_id);
-  const TreemapLeaf now = Linearize(raw);
-  if (now.variables != frozen.variables || now.a.rows() != frozen.a.rows()) {
-    throw std::logic_error("Slam2DDriver: leaf " + std::to_string(leaf_id) + " no longer matches its rows");
-  }
-  Eigen::VectorXd x(static_cast<Eigen::Index>(now.variables.size()));
-  for (size_t i = 0; i < now.variables.size(); ++i) {
-    x[static_cast<Eigen::Index>(i)] = estimate_[static_cast<size_t>(now.variables[i])];
-  }
-  return ((now.a - frozen.a) * x - (now.b - frozen.b)).squaredNorm();
-}
-
-double Slam2DDriver::LinearizationError(int leaf_id) const {
-  const auto it = raw_.find(leaf_id);
-  if (it == raw_.end() || !treemap_.HasLeaf(leaf_id)) {
-    throw std::out_of_range("Slam2DDriver: no held measurements for leaf " + std::to_string(leaf_id));
-  }
-  return LinearizationError(leaf_id, it->second);
-}
-
-void Slam2DDriver::NoteRefreshed(const std::vector<int>& variables) {
-  if (options_.fluid() && !refreshed_all_) {
-    refreshed_.insert(refreshed_.end(), variables.begin(), variables.end());
-  }
-}
-
-int Slam2DDriver::RelinearizeDrifted() {
-  if (!options_.fluid()) return 0;
-  // Candidates: the held leaves using a refreshed variable (every held leaf after a full estimate), and those
-  // a cap left over. Joined leaves are skipped (they wait for ForgetJoinedLeaves).
-  std::vector<std::pair<double, int>> drifted;  // (drift or linearisation error, leaf id)
-  auto consider = [&](int id, RawLeaf& raw) {
-    if (!treemap_.HasLeaf(id)) return;
-    if (options_.relinearize_error <= 0) {
-      const double drift = Drift(raw, raw.point);
-      if (drift > options_.relinearize_threshold) drifted.emplace_back(drift, id);
-      return;
-    }
-    // Past relinearize_max_drift from the linearisation point the leaf goes first, whatever its error.
-    if (options_.relinearize_max_drift > 0 && Drift(raw, raw.point) > options_.relinearize_max_drift) {
-      drifted.emplace_back(std::numeric_limits<double>::max(), id);
-      return;
-    }
-    // The error is checked once the variables moved more than relinearize_threshold since its last check
-    // (any move when 0); unmoved, the rows are still those of the last check.
-    if (!(Drift(raw, raw.checked) > options_.relinearize_threshold)) return;
-    const double error = LinearizationError(id, raw);
-    if (error > options_.relinearize_error) {
-      drifted.emplace_back(error, id);
-    } else {
-      for (size_t i = 0; i < raw.variables.size(); ++i) {
-        raw.checked[i] = estimate_[static_cast<size_t>(raw.variables[i])];
-      }
-    }
-  };
-  if (refreshed_all_) {
-    for (auto& [id, raw] : raw_) consider(id, raw);
-  } else {
-    std::vector<int> owners;
-    owners.reserve(refreshed_.size());
-    for (int v : refreshed_) owners.push_back(owner_[static_cast<size_t>(v)]);
-    std::sort(owners.begin(), owners.end());
-    owners.erase(std::unique(owners.begin(), owners.end()), owners.end());
-    std::vector<int> ids = pending_;
-    for (int owner : owners) {
-      if (owner >= static_cast<int>(owner_leaves_.size())) continue;
-      std::vector<int>& leaves = owner_leaves_[static_cast<size_t>(owner)];
-      std::erase_if(leaves, [&](int id) { return !raw_.contains(id); });
-      ids.insert(ids.end(), leaves.begin(), leaves.end());
-    }
-    std::sort(ids.begin(), ids.end());
-    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
-    for (int id : ids) {
-      if (const auto it = raw_.find(id); it != raw_.end()) consider(id, it->second);
-    }
-  }
-  refreshed_.clear();
-  refreshed_all_ = false;
-  pending_.clear();
-  const auto cap = static_cast<size_t>(options_.relinearize_max_leaves);
-  if (cap > 0 && drifted.size() > cap) {
-    std::nth_element(drifted.begin(), drifted.begin() + static_cast<long>(cap), drifted.end(),
-                     [](const auto& a, const auto& b) {  // ties: the lower leaf id first
-                       return a.first != b.first ? a.first > b.first : a.second < b.second;
-                     });
-    for (size_t k = cap; k < drifted.size(); ++k) pending_.push_back(drifted[k].second);
-    drifted.resize(cap);
-  }
-  std::sort(drifted.begin(), drifted.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
-  for (const auto& [drift, id] : drifted) treemap_.UpdateLeaf(id, Relinearize(&raw_.at(id)));
-  const int count = static_cast<int>(drifted.size());
-  counts_.relinearizations += count;
-  counts_.drift_relinearizations += count;
-  return count;
 }
 
 std::vector<int> Slam2DDriver::WindowVariables() const {
@@ -420,8 +322,7 @@ int Slam2DDriver::EstimateVariables(std::vector<int> variables) {
   variables.erase(std::unique(variables.begin(), variables.end()), variables.end());
   std::erase_if(variables, [&](int v) { return treemap_.UseCount(v) == 0; });
   const std::vector<double> values = treemap_.Estimate(variables);
-  for (size_t i = 0; i < variables.size(); ++i) estimate_[static_cast<size_t>(variables[i])] = values[i];
-  NoteRefreshed(variables);
+  for (size_t i = 0; i < variables.size(); ++i) WriteEstimate(variables[i], values[i]);
   MarkFresh(variables);
   return static_cast<int>(values.size());
 }
@@ -442,8 +343,7 @@ int Slam2DDriver::StepEstimate(int level) {
     std::set_union(level_vars.begin(), level_vars.end(), vars.begin(), vars.end(),
                    std::back_inserter(merged));
     const std::vector<double> values = treemap_.Estimate(merged);
-    for (size_t i = 0; i < merged.size(); ++i) estimate_[static_cast<size_t>(merged[i])] = values[i];
-    NoteRefreshed(merged);
+    for (size_t i = 0; i < merged.size(); ++i) WriteEstimate(merged[i], values[i]);
     MarkFresh(merged);
     return static_cast<int>(merged.size());
   }
@@ -455,12 +355,8 @@ int Slam2DDriver::EstimateAll() {
   int count = 0;
   for (Eigen::Index v = 0; v < x.size(); ++v) {
     if (std::isnan(x[v])) continue;  // dropped: keep the last estimate seen
-    estimate_[static_cast<size_t>(v)] = x[v];
+    WriteEstimate(static_cast<int>(v), x[v]);
     ++count;
-  }
-  if (options_.fluid()) {
-    refreshed_all_ = true;
-    refreshed_.clear();
   }
   if (options_.rotate_joined_threshold > 0) std::fill(fresh_.begin(), fresh_.end(), counts_.steps);
   return count;

@@ -129,6 +129,7 @@ nlohmann::json ToJson(const TreemapSummary& s) {
             {"observations", d.observations},
             {"relinearizations", d.relinearizations},
             {"drift_relinearizations", d.drift_relinearizations},
+            {"drift_checks", d.drift_checks},
             {"rotated_leaves", d.rotated_leaves}}},
           {"backend", ToJson(d.backend)},
           {"trace", trace}};

@@ -46,11 +46,11 @@ struct Slam2DOptions {
   // Keep the raw measurements of leaves outside the window, so that RelinearizeAll() can relinearise them.
   bool keep_measurements = true;
   // Fluid relinearisation (docs/treemap.md §1.11), 0 = off: before each step's Update, every leaf whose raw
-  // measurements are still held and one of whose variables' estimate (refreshed by the last estimate) is
-  // more than this (m or rad) from that leaf's linearisation point is relinearised at the current estimate.
+  // measurements are still held and one of whose variables' estimate is more than this (m or rad) from that
+  // leaf's linearisation point is relinearised at the current estimate.
   double relinearize_threshold = 0.0;
-  // The same round triggered by the leaf's linearisation error instead (0 = off): a held leaf using a
-  // refreshed variable is relinearised when LinearizationError() > this, the squared whitened distance
+  // The same round triggered by the leaf's linearisation error instead (0 = off): a held leaf is
+  // relinearised when LinearizationError() > this, the squared whitened distance
   // between its measurements' residuals and the frozen linear model of them. relinearize_threshold then
   // only spaces the checks: a leaf's error is evaluated once its variables moved more than that (m or rad)
   // since its last check or linearisation (0: whenever they moved).
@@ -118,6 +118,7 @@ struct Slam2DStats {
   int observations = 0;
   std::int64_t relinearizations = 0;        // UpdateLeaf calls
   std::int64_t drift_relinearizations = 0;  // of which by the fluid policy (threshold or error)
+  std::int64_t drift_checks = 0;            // held leaves whose drift the fluid policy examined
   std::int64_t rotated_leaves = 0;          // joined leaves rotated (rotate_joined_threshold)
   int dropped_poses = 0;                    // no leaf uses them any more (marginalised or sparsified)
   int sparsified_poses = 0;
@@ -149,10 +150,11 @@ class Slam2DDriver {
   // before (so that the linearisation point is the current full estimate) and after. Returns the count.
   int RelinearizeAll();
   // The fluid policy's round (Step() runs it when options().fluid()): every leaf whose raw measurements are
-  // still held and that uses a variable refreshed by an estimate since the last round whose estimate is more
-  // than relinearize_threshold from the leaf's linearisation point (or, with relinearize_error, whose
-  // LinearizationError() exceeds it) is relinearised at the current estimate. Call Treemap::Update() and an
-  // estimate after it. Returns the count.
+  // still held and one of whose variables' estimate is more than relinearize_threshold from the leaf's
+  // linearisation point (or, with relinearize_error, whose LinearizationError() exceeds it) is relinearised
+  // at the current estimate. Only the leaves whose variables' estimates moved, since the leaf was last
+  // examined, more than the leaf's margin to its bounds are examined (stats().drift_checks). Call
+  // Treemap::Update() and an estimate after it. Returns the count.
   int RelinearizeDrifted();
   // e(x) = || r(x) - (r(x0) + J (x - x0)) ||^2 over the leaf's whitened rows at the current estimates x: r
   // the whitened residual of its raw measurements, x0 and J the point and Jacobian its rows were built at
@@ -198,6 +200,10 @@ class Slam2DDriver {
     std::vector<int> variables;
     std::vector<double> point;
     std::vector<double> checked;  // relinearize_error > 0: the estimates when the error was last checked
+    // moved_ of each variable when the leaf was last examined, and how much further any one of them may
+    // move before the leaf can be due (its drift grows by at most its variables' movement since).
+    std::vector<double> moved_at;
+    double margin = 0.0;
   };
 
   void CheckStep(const loopbench::Step& step) const;
@@ -209,7 +215,10 @@ class Slam2DDriver {
   // Largest |estimate - from| over the leaf's variables (from: its linearisation point or last check).
   double Drift(const RawLeaf& raw, const std::vector<double>& from) const;
   double LinearizationError(int leaf_id, const RawLeaf& raw) const;
-  void NoteRefreshed(const std::vector<int>& variables);
+  void WriteEstimate(int variable, double value);  // estimate_[variable] = value, noting the movement
+  void ExamineDrift(int id, RawLeaf* raw, std::vector<std::pair<double, int>>* drifted);
+  void SetMargin(RawLeaf* raw, double margin);
+  void UpdateTriggers(const std::vector<int>& variables);
   std::vector<int> WindowVariables() const;
   int StepEstimate(int level);
   const std::vector<int>& LiveLevelVariables(int level);  // sorted, dropped ones pruned
@@ -240,12 +249,14 @@ class Slam2DDriver {
   std::map<int, std::vector<int>> level_vars_;  // level -> scalar ids (pruned of dropped ones lazily)
   std::unordered_map<int, RawLeaf> raw_;        // leaf id -> measurements
   std::deque<int> window_;                      // leaf ids, oldest first
-  // options().fluid() only: owner id -> leaf ids with raw measurements (pruned lazily), and the
-  // variables estimated since the last RelinearizeDrifted (all of them after a full estimate).
+  // options().fluid() only: owner id -> leaf ids with raw measurements (pruned lazily); scalar id -> the
+  // distance its estimate has moved (the sum of every change written), and the value of that sum past which
+  // a held leaf using it may have drifted enough to be examined; the variables past it since the last round.
   std::vector<std::vector<int>> owner_leaves_;
-  std::vector<int> refreshed_;
-  std::vector<int> pending_;  // drifted (or erroneous) leaves left over by relinearize_max_leaves
-  bool refreshed_all_ = false;
+  std::vector<double> moved_;
+  std::vector<double> trigger_;
+  std::vector<int> due_;
+  std::vector<int> pending_;           // drifted (or erroneous) leaves left over by relinearize_max_leaves
   std::map<int, JoinedFrame> joined_;  // rotate_joined_threshold: joined leaf id -> its frame
   int scanned_leaf_ids_ = 0;           // leaf ids below this were looked at for new joined leaves
   int rotation_cursor_ = 0;            // rotate_checks_per_step: the first leaf id the next step fits
