@@ -3,13 +3,13 @@
 # from a clean commit, so that every JSON's provenance names that commit. Then lists each JSON written and
 # whether it carries a provenance block from a clean tree.
 #
-#   scripts/reproduce.sh [--only STEP,...]                  the full runs into results/ (hours: the million
-#                                                           loop alone takes most of a day and ~6 GB)
+#   scripts/reproduce.sh [--only STEP,...]                  the full runs into results/ (hours: each full
+#                                                           million loop takes about 20 minutes and 1.3 GB)
 #   scripts/reproduce.sh --quick [--out DIR] [--only ...]   each step at its quick scale into DIR (default
 #                                                           out/reproduce-quick); results/ is not touched
 #
-# Steps: olson2006 treemap_building corridors_first laps pose_graphs million_loop complexity solver_speed bench
-# figures.
+# Steps: olson2006 treemap_building corridors_first laps pose_graphs million_loop million_loop_rotated
+#   complexity solver_speed bench figures.
 # The full run refuses a tree with uncommitted changes (--allow-dirty overrides, and the provenance then
 # says -dirty); --quick warns. Public data files come from LOOPBENCH_DATA (default ../shared/data); steps
 # that need a missing file are skipped and listed (the full run then exits 1). BUILD_DIR (default build) is
@@ -148,6 +148,13 @@ million_loop() {
   "$b/experiments/million_loop/million_loop" "${args[@]}" --out "$r/million_loop" >/dev/null
 }
 
+million_loop_rotated() {  # the same run with joined leaves rotated exactly (docs/treemap.md §1.11)
+  local args=(--full-estimate-every 4 --checkpoint-seconds 300)
+  [ "$quick" = yes ] && args=(--quick)
+  "$b/experiments/million_loop/million_loop" "${args[@]}" --rotate-joined 0.03 --out "$r/million_loop/rotated" \
+    >/dev/null
+}
+
 complexity() {
   local args=(--worlds building:100,building:200,building:400,building,million:1x1,million:1x2,million:1x4,million:1x10)
   [ "$quick" = yes ] && args=(--quick)
@@ -175,6 +182,7 @@ step corridors_first building /corridors_first --corridors-first
 step laps laps
 step pose_graphs pose_graphs
 step million_loop million_loop
+step million_loop_rotated million_loop_rotated
 step complexity complexity
 step solver_speed solver_speed
 step bench bench
