@@ -24,8 +24,6 @@ void GrowTo(std::vector<T>* v, int index, T fill) {
   if (index >= static_cast<int>(v->size())) v->resize(static_cast<size_t>(index) + 1, fill);
 }
 
-bool IsPoseOwner(int owner) { return owner % 2 == 0; }
-
 }  // namespace
 
 bool Slam2DOptions::IsValid(std::string* error) const {

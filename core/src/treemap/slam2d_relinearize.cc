@@ -35,7 +35,12 @@ void Slam2DDriver::WriteEstimate(int variable, double value) {
     if (change > 0.0) {  // also false for a first value (NaN before)
       moved_[v] += change;
       // The slack covers the rounding of the sums; an early look only costs the look.
-      if (moved_[v] + 1e-9 * (1.0 + moved_[v]) > trigger_[v]) due_.push_back(variable);
+      if (moved_[v] + 1e-9 * (1.0 + moved_[v]) > trigger_[v]) {
+        const auto owner = static_cast<size_t>(owner_[v]);
+        if (owner >= owner_due_.size()) owner_due_.resize(owner + 1, 0);
+        if (!owner_due_[owner]) due_owners_.push_back(owner_[v]);
+        owner_due_[owner] = 1;
+      }
     }
   }
   estimate_[v] = value;
@@ -72,8 +77,15 @@ double Slam2DDriver::LinearizationError(int leaf_id) const {
 }
 
 void Slam2DDriver::ExamineDrift(int id, RawLeaf* raw, std::vector<std::pair<double, int>>* drifted) {
-  if (!treemap_.HasLeaf(id)) return;
+  if (raw->examined == round_ || !treemap_.HasLeaf(id)) return;
+  raw->examined = round_;
   ++counts_.drift_checks;
+  const size_t before = drifted->size();
+  ExamineLeaf(id, raw, drifted);
+  if (drifted->size() > before) raw->margin = std::numeric_limits<double>::infinity();  // until relinearised
+}
+
+void Slam2DDriver::ExamineLeaf(int id, RawLeaf* raw, std::vector<std::pair<double, int>>* drifted) {
   const double threshold = options_.relinearize_threshold;
   if (options_.relinearize_error <= 0) {
     const double drift = Drift(*raw, raw->point);
@@ -110,21 +122,29 @@ void Slam2DDriver::ExamineDrift(int id, RawLeaf* raw, std::vector<std::pair<doub
   SetMargin(raw, std::min(threshold, point_margin));
 }
 
-// After a round: the exact trigger of each variable that passed its own, from the leaves using it.
-void Slam2DDriver::UpdateTriggers(const std::vector<int>& variables) {
-  for (int v : variables) {
-    double trigger = std::numeric_limits<double>::infinity();
-    const auto owner = static_cast<size_t>(owner_[static_cast<size_t>(v)]);
-    for (int id : owner < owner_leaves_.size() ? owner_leaves_[owner] : std::vector<int>{}) {
-      const auto it = raw_.find(id);
-      if (it == raw_.end() || !treemap_.HasLeaf(id)) continue;
-      const RawLeaf& raw = it->second;
-      const auto at = std::find(raw.variables.begin(), raw.variables.end(), v);
+// Examines the owner's held leaves not yet examined this round, then sets the exact trigger of each of the
+// owner's variables from the leaves using it.
+void Slam2DDriver::ExamineOwner(int owner, std::vector<std::pair<double, int>>* drifted) {
+  if (owner >= static_cast<int>(owner_leaves_.size())) return;
+  const int first = IsPoseOwner(owner) ? pose_var_[owner / 2] : landmark_var_[owner / 2];
+  const int count = IsPoseOwner(owner) ? 3 : 2;
+  double trigger[3] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+                       std::numeric_limits<double>::infinity()};
+  std::vector<int>& leaves = owner_leaves_[static_cast<size_t>(owner)];
+  std::erase_if(leaves, [&](int id) {
+    const auto it = raw_.find(id);
+    if (it == raw_.end()) return true;
+    RawLeaf& raw = it->second;
+    ExamineDrift(id, &raw, drifted);
+    for (int k = 0; k < count; ++k) {
+      const auto at = std::find(raw.variables.begin(), raw.variables.end(), first + k);
       if (at == raw.variables.end()) continue;
-      trigger = std::min(trigger, raw.moved_at[static_cast<size_t>(at - raw.variables.begin())] + raw.margin);
+      const double t = raw.moved_at[static_cast<size_t>(at - raw.variables.begin())] + raw.margin;
+      trigger[k] = std::min(trigger[k], t);
     }
-    trigger_[static_cast<size_t>(v)] = trigger;
-  }
+    return false;
+  });
+  for (int k = 0; k < count; ++k) trigger_[static_cast<size_t>(first + k)] = trigger[k];
 }
 
 int Slam2DDriver::RelinearizeDrifted() {
@@ -132,27 +152,18 @@ int Slam2DDriver::RelinearizeDrifted() {
   // Candidates: the held leaves using a variable whose movement passed its trigger, and those a cap left
   // over. Every other held leaf is within its bounds (WriteEstimate). Joined leaves are skipped (they wait
   // for ForgetJoinedLeaves).
-  std::sort(due_.begin(), due_.end());
-  due_.erase(std::unique(due_.begin(), due_.end()), due_.end());
-  std::vector<int> owners;
-  owners.reserve(due_.size());
-  for (int v : due_) owners.push_back(owner_[static_cast<size_t>(v)]);
-  std::sort(owners.begin(), owners.end());
-  owners.erase(std::unique(owners.begin(), owners.end()), owners.end());
-  std::vector<int> ids = pending_;
-  pending_.clear();
-  for (int owner : owners) {
-    if (owner >= static_cast<int>(owner_leaves_.size())) continue;
-    std::vector<int>& leaves = owner_leaves_[static_cast<size_t>(owner)];
-    std::erase_if(leaves, [&](int id) { return !raw_.contains(id); });
-    ids.insert(ids.end(), leaves.begin(), leaves.end());
-  }
-  std::sort(ids.begin(), ids.end());
-  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  ++round_;
   std::vector<std::pair<double, int>> drifted;  // (drift or linearisation error, leaf id)
-  for (int id : ids) {
+  std::vector<int> pending;
+  pending.swap(pending_);
+  for (int id : pending) {
     if (const auto it = raw_.find(id); it != raw_.end()) ExamineDrift(id, &it->second, &drifted);
   }
+  for (int owner : due_owners_) {
+    owner_due_[static_cast<size_t>(owner)] = 0;
+    ExamineOwner(owner, &drifted);
+  }
+  due_owners_.clear();
   const auto cap = static_cast<size_t>(options_.relinearize_max_leaves);
   if (cap > 0 && drifted.size() > cap) {
     std::nth_element(drifted.begin(), drifted.begin() + static_cast<long>(cap), drifted.end(),
@@ -164,8 +175,6 @@ int Slam2DDriver::RelinearizeDrifted() {
   }
   std::sort(drifted.begin(), drifted.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
   for (const auto& [drift, id] : drifted) treemap_.UpdateLeaf(id, Relinearize(&raw_.at(id)));
-  UpdateTriggers(due_);
-  due_.clear();
   const int count = static_cast<int>(drifted.size());
   counts_.relinearizations += count;
   counts_.drift_relinearizations += count;

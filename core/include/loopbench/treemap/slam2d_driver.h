@@ -203,7 +203,8 @@ class Slam2DDriver {
     // moved_ of each variable when the leaf was last examined, and how much further any one of them may
     // move before the leaf can be due (its drift grows by at most its variables' movement since).
     std::vector<double> moved_at;
-    double margin = 0.0;
+    double margin = 0.0;  // infinite while it waits to be relinearised
+    int examined = -1;    // the round that last examined it
   };
 
   void CheckStep(const loopbench::Step& step) const;
@@ -216,9 +217,12 @@ class Slam2DDriver {
   double Drift(const RawLeaf& raw, const std::vector<double>& from) const;
   double LinearizationError(int leaf_id, const RawLeaf& raw) const;
   void WriteEstimate(int variable, double value);  // estimate_[variable] = value, noting the movement
+  // Examines a held leaf once a round (ExamineLeaf), appending it to `drifted` when it is due.
   void ExamineDrift(int id, RawLeaf* raw, std::vector<std::pair<double, int>>* drifted);
+  void ExamineLeaf(int id, RawLeaf* raw, std::vector<std::pair<double, int>>* drifted);
+  static bool IsPoseOwner(int owner) { return owner % 2 == 0; }  // owner_: 2 pose id, 2 landmark id + 1
   void SetMargin(RawLeaf* raw, double margin);
-  void UpdateTriggers(const std::vector<int>& variables);
+  void ExamineOwner(int owner, std::vector<std::pair<double, int>>* drifted);
   std::vector<int> WindowVariables() const;
   int StepEstimate(int level);
   const std::vector<int>& LiveLevelVariables(int level);  // sorted, dropped ones pruned
@@ -255,7 +259,9 @@ class Slam2DDriver {
   std::vector<std::vector<int>> owner_leaves_;
   std::vector<double> moved_;
   std::vector<double> trigger_;
-  std::vector<int> due_;
+  std::vector<int> due_owners_;  // owners with a variable past its trigger since the last round
+  std::vector<char> owner_due_;  // owner id -> in due_owners_
+  int round_ = 0;
   std::vector<int> pending_;           // drifted (or erroneous) leaves left over by relinearize_max_leaves
   std::map<int, JoinedFrame> joined_;  // rotate_joined_threshold: joined leaf id -> its frame
   int scanned_leaf_ids_ = 0;           // leaf ids below this were looked at for new joined leaves
