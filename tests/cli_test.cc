@@ -227,6 +227,8 @@ TEST(Cli, TreemapSolveWritesTheReportKeysAndAPerStepTrace) {
   EXPECT_EQ(RunCli("solve --engine sgd --relinearize-max-drift 1 --in " + world).exit_code, 2);
   EXPECT_EQ(RunCli("solve --engine treemap --relinearize-max-drift -1 --in " + world).exit_code, 2);
   EXPECT_EQ(RunCli("solve --engine treemap --relinearize-max-drift 1 --in " + world).exit_code, 2);
+  EXPECT_EQ(RunCli("solve --engine sgd --relinearize-rounds 2 --in " + world).exit_code, 2);
+  EXPECT_EQ(RunCli("solve --engine treemap --relinearize-rounds 0 --in " + world).exit_code, 2);
   // A negative linearisation-error bound is a usage error that says which option.
   const Result negative = RunCli("solve --engine treemap --relinearize-error -1 --in " + world);
   EXPECT_EQ(negative.exit_code, 2);

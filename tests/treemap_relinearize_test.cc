@@ -89,13 +89,15 @@ struct PolicyRun {
 // the poses (and what they first see) is level 1, so the steps there estimate only level 1 and the window.
 // `error` > 0: the linearisation-error trigger (relinearize_error) instead of the threshold.
 PolicyRun Solve(const Problem2D& problem, const Problem2D& optimum, double threshold, int rounds,
-                bool two_levels = false, int max_leaves = 0, double error = 0.0, double max_drift = 0.0) {
+                bool two_levels = false, int max_leaves = 0, double error = 0.0, double max_drift = 0.0,
+                int step_rounds = 1) {
   Slam2DOptions o;
   o.marginalize_poses = false;
   o.relinearize_threshold = threshold;
   o.relinearize_error = error;
   o.relinearize_max_drift = max_drift;
   o.relinearize_max_leaves = max_leaves;
+  o.relinearize_rounds = step_rounds;
   Slam2DDriver driver(o);
   for (Step step : RobotSteps(problem)) {
     step.level = two_levels && 2 * step.pose >= kPoses ? 1 : 0;
@@ -149,6 +151,22 @@ TEST(FluidRelinearisation, OnlineMapEqualsCeresOptimumOnABiasedLoop) {
   EXPECT_LT(coarse.error, frozen.error);
   std::printf("coarse (1e-2): %.3g, %lld drift relinearisations\n", coarse.error,
               static_cast<long long>(coarse.stats.drift_relinearizations));
+}
+
+// With up to four rounds a step (relinearize_rounds) the map after the last step is the optimum, with no
+// round after it; with one round a step it lags a Gauss-Newton iteration behind the last step's data.
+TEST(FluidRelinearisation, RoundsInTheStepPutTheLastStepsMapAtTheOptimum) {
+  const Problem2D problem = BiasedLoop();
+  const Problem2D optimum = CeresOptimum(problem);
+  const PolicyRun one = Solve(problem, optimum, 1e-9, 0);
+  const PolicyRun four = Solve(problem, optimum, 1e-9, 0, false, 0, 0.0, 0.0, 4);
+  EXPECT_GT(one.error, 1e-4);  // 2.5 mm
+  EXPECT_LT(four.error, 1e-6);
+  EXPECT_GT(four.stats.drift_relinearizations, one.stats.drift_relinearizations);
+  std::printf("one round a step: %.3g from the optimum after the last step; four: %.3g (%lld and %lld drift "
+              "relinearisations)\n",
+              one.error, four.error, static_cast<long long>(one.stats.drift_relinearizations),
+              static_cast<long long>(four.stats.drift_relinearizations));
 }
 
 // Selective step estimates: the policy sees only the variables they refresh (level 1 and the window), so
@@ -368,6 +386,10 @@ TEST(FluidRelinearisation, RejectsANegativeThreshold) {
   o.relinearize_threshold = 0.1;
   o.relinearize_max_leaves = -1;
   EXPECT_FALSE(o.IsValid(&why));
+  o.relinearize_max_leaves = 0;
+  o.relinearize_rounds = 0;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("relinearize_rounds"), std::string::npos);
 }
 
 TEST(FluidRelinearisation, RejectsABadErrorBound) {

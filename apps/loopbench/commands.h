@@ -49,6 +49,7 @@ struct SolveCommandOptions {
   int rotate_max_leaves = 0;         // treemap: at most this many rotations a step (0: no cap)
   int rotate_checks = 0;             // treemap: at most this many joined leaves fitted a step (0: all)
   int relinearize_max_leaves = 0;    // treemap: at most this many of those a step (0: no cap)
+  int relinearize_rounds = 1;        // treemap: rounds of those a step, at most
   bool marginalize_poses = false;    // treemap: let joins drop old poses (the original's memory behaviour)
   std::string storage = "double";    // treemap: factor storage, double | float (TreemapOptions::Storage)
   bool polish = false;               // run ceres from the engine's result

@@ -135,6 +135,12 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   solve_cmd
+      ->add_option("--relinearize-rounds", solve.relinearize_rounds,
+                   "treemap: rounds of those a step, at most: after the step's estimate, another round, "
+                   "update and estimate while the last one relinearised a leaf")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  solve_cmd
       ->add_option("--rotate-joined", solve.rotate_joined,
                    "treemap: each step, rotate joined leaves whose positions turned more than this (rad) "
                    "since they were formed, exactly (0: off)")

@@ -62,6 +62,7 @@ EngineOptions MakeEngineOptions(const SolveCommandOptions& o) {
   t.driver.rotate_max_leaves = o.rotate_max_leaves;
   t.driver.rotate_checks_per_step = o.rotate_checks;
   t.driver.relinearize_max_leaves = o.relinearize_max_leaves;
+  t.driver.relinearize_rounds = o.relinearize_rounds;
   // Every pose keeps a live estimate unless asked: --out then writes the optimum of the final
   // linearisation and final_chi2 means what it says.
   t.marginalize =

@@ -46,6 +46,7 @@ bool Slam2DOptions::IsValid(std::string* error) const {
     return fail("relinearize_max_drift needs relinearize_error (alone, use relinearize_threshold)");
   }
   if (relinearize_max_leaves < 0) return fail("relinearize_max_leaves must be >= 0");
+  if (relinearize_rounds < 1) return fail("relinearize_rounds must be >= 1");
   if (!(rotate_joined_threshold >= 0.0) || !std::isfinite(rotate_joined_threshold)) {
     return fail("rotate_joined_threshold must be finite and >= 0");
   }
@@ -221,8 +222,25 @@ const Slam2DStepRecord& Slam2DDriver::Step(const loopbench::Step& step) {
   const Clock::time_point t2 = Clock::now();
   treemap_.Update();
   const Clock::time_point t3 = Clock::now();
-  const int estimated = StepEstimate(step.level);
+  int estimated = StepEstimate(step.level);
   const Clock::time_point t4 = Clock::now();
+  // relinearize_rounds: more rounds at the new estimate until one relinearises nothing; their parts add to
+  // the step's.
+  int drifted_total = drifted;
+  double more_relinearize = 0, more_update = 0, more_estimate = 0;
+  for (int round = 1; options_.fluid() && round < options_.relinearize_rounds; ++round) {
+    const Clock::time_point r0 = Clock::now();
+    const int more = RelinearizeDrifted();
+    more_relinearize += Seconds(r0, Clock::now());
+    if (more == 0) break;
+    drifted_total += more;
+    const Clock::time_point r1 = Clock::now();
+    treemap_.Update();
+    const Clock::time_point r2 = Clock::now();
+    estimated = StepEstimate(step.level);
+    more_update += Seconds(r1, r2);
+    more_estimate += Seconds(r2, Clock::now());
+  }
 
   if (raw_.size() > 2 * static_cast<size_t>(treemap_.leaf_count()) + 16) ForgetJoinedLeaves();
   Slam2DStepRecord& record = last_;
@@ -232,13 +250,13 @@ const Slam2DStepRecord& Slam2DDriver::Step(const loopbench::Step& step) {
   record.level = step.level;
   record.leaves = treemap_.leaf_count();
   record.estimated_variables = estimated;
-  record.drift_relinearized = drifted;
+  record.drift_relinearized = drifted_total;
   record.rotated_leaves = rotated;
   record.rotation_fits = fitted;
   record.bookkeeping_seconds = Seconds(t0, t1);
-  record.relinearize_seconds = Seconds(t1, t2);
-  record.update_seconds = Seconds(t2, t3);
-  record.estimate_seconds = Seconds(t3, t4);
+  record.relinearize_seconds = Seconds(t1, t2) + more_relinearize;
+  record.update_seconds = Seconds(t2, t3) + more_update;
+  record.estimate_seconds = Seconds(t3, t4) + more_estimate;
   record.work = treemap_.work().Since(work0);
   if (options_.record_tree_stats) {
     const TreemapStats s = treemap_.stats();

@@ -76,6 +76,7 @@ nlohmann::json ToJson(const TreemapSolveOptions& o) {
       {"relinearize_error", d.relinearize_error},
       {"relinearize_max_drift", d.relinearize_max_drift},
       {"relinearize_max_leaves", d.relinearize_max_leaves},
+      {"relinearize_rounds", d.relinearize_rounds},
       {"rotate_joined_threshold", d.rotate_joined_threshold},
       {"rotate_max_leaves", d.rotate_max_leaves},
       {"rotate_checks_per_step", d.rotate_checks_per_step},

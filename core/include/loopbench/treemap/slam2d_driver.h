@@ -62,6 +62,10 @@ struct Slam2DOptions {
   // At most this many such leaves a step, the most drifted (or erroneous) first; the rest wait for the next
   // (0: no cap).
   int relinearize_max_leaves = 0;
+  // Rounds a step may take: after the step's estimate, while the last round relinearised a leaf and fewer
+  // than this many ran, another round, Update and estimate (Gauss-Newton iterations of the drifted leaves
+  // within the step). 1: one round a step.
+  int relinearize_rounds = 1;
   bool fluid() const { return relinearize_threshold > 0 || relinearize_error > 0; }
   // Exact rotation of joined leaves (docs/treemap.md §1.11), 0 = off: before each step's Update, a joined or
   // sparsified leaf (no raw measurements left) whose positions' current estimates are rotated by more than
