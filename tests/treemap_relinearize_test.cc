@@ -163,10 +163,11 @@ TEST(FluidRelinearisation, RoundsInTheStepPutTheLastStepsMapAtTheOptimum) {
   EXPECT_GT(one.error, 1e-4);  // 2.5 mm
   EXPECT_LT(four.error, 1e-6);
   EXPECT_GT(four.stats.drift_relinearizations, one.stats.drift_relinearizations);
-  std::printf("one round a step: %.3g from the optimum after the last step; four: %.3g (%lld and %lld drift "
-              "relinearisations)\n",
-              one.error, four.error, static_cast<long long>(one.stats.drift_relinearizations),
-              static_cast<long long>(four.stats.drift_relinearizations));
+  std::printf(
+      "one round a step: %.3g from the optimum after the last step; four: %.3g (%lld and %lld drift "
+      "relinearisations)\n",
+      one.error, four.error, static_cast<long long>(one.stats.drift_relinearizations),
+      static_cast<long long>(four.stats.drift_relinearizations));
 }
 
 // Selective step estimates: the policy sees only the variables they refresh (level 1 and the window), so
