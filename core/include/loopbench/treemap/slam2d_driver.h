@@ -259,7 +259,7 @@ class Slam2DDriver {
   std::deque<int> window_;                      // leaf ids, oldest first
   // options().fluid() only: owner id -> leaf ids with raw measurements (pruned lazily); scalar id -> the
   // distance its estimate has moved (the sum of every change written), and the value of that sum past which
-  // a held leaf using it may have drifted enough to be examined; the variables past it since the last round.
+  // a held leaf using it may have drifted enough to be examined.
   std::vector<std::vector<int>> owner_leaves_;
   std::vector<double> moved_;
   std::vector<double> trigger_;
