@@ -86,41 +86,36 @@ struct ConvertCommandOptions {
 };
 int RunConvert(const ConvertCommandOptions& options);
 
-struct GenerateSmallCommandOptions {
-  SmallWorldOptions world;  // --poses, --landmarks, --seed
-  std::string out;          // directory
+// loopbench generate WORLD: a world's options (its flags), the output directory, and the command line
+// recorded in world.json's provenance.
+template <typename World>
+struct GenerateCommandOptions {
+  World world;
+  std::string out;  // directory
   std::string command_line;
 };
+
+// generate small: a grid world with loop closures (sim/small_world.h) -> DIR/world.g2o, DIR/truth.g2o,
+// DIR/world.json.
+using GenerateSmallCommandOptions = GenerateCommandOptions<SmallWorldOptions>;
 int RunGenerateSmall(const GenerateSmallCommandOptions& options);
 
-// loopbench generate manhattan: Olson's Manhattan world (sim/manhattan.h) -> DIR/world.g2o (dead
-// reckoning), DIR/truth.g2o (ground truth, same edges), DIR/world.json (options, stats, M3500 reference).
-struct GenerateManhattanCommandOptions {
-  ManhattanOptions world;  // --poses, --seed, --extra-rotation-sigma, --newer-first
-  std::string out;         // directory
-  std::string command_line;
-};
+// generate manhattan: Olson's Manhattan world (sim/manhattan.h) -> DIR/world.g2o (dead reckoning),
+// DIR/truth.g2o (ground truth, same edges), DIR/world.json (options, stats, M3500 reference).
+using GenerateManhattanCommandOptions = GenerateCommandOptions<ManhattanOptions>;
 int RunGenerateManhattan(const GenerateManhattanCommandOptions& options);
 
-// loopbench generate building: the synthetic DLR-like office building (sim/building.h) -> DIR/world.g2o
-// (dead reckoning), DIR/truth.g2o (ground truth, same edges), DIR/plan.json (floor plan for render --plan),
+// generate building: the synthetic DLR-like office building (sim/building.h) -> DIR/world.g2o (dead
+// reckoning), DIR/truth.g2o (ground truth, same edges), DIR/plan.json (floor plan for render --plan),
 // DIR/world.json (options, stats, the DLR reference numbers, provenance).
-struct GenerateBuildingCommandOptions {
-  BuildingOptions world;  // --seed, --laps
-  std::string out;        // directory
-  std::string command_line;
-};
+using GenerateBuildingCommandOptions = GenerateCommandOptions<BuildingOptions>;
 int RunGenerateBuilding(const GenerateBuildingCommandOptions& options);
 
-// loopbench generate million: the million-landmark towers (sim/million.h), streamed -> DIR/world.g2o (dead
+// generate million: the million-landmark towers (sim/million.h), streamed -> DIR/world.g2o (dead
 // reckoning; landmarks from their first observation), DIR/truth.g2o (ground truth, same edges),
 // DIR/plan.json (the ground floors; each tower's ground and upper story under "stories"), DIR/world.json
 // (options, stats, the original run's numbers, provenance).
-struct GenerateMillionCommandOptions {
-  MillionOptions world;  // --seed, --towers, --stories
-  std::string out;       // directory
-  std::string command_line;
-};
+using GenerateMillionCommandOptions = GenerateCommandOptions<MillionOptions>;
 int RunGenerateMillion(const GenerateMillionCommandOptions& options);
 
 // loopbench render: a PNG map (render_command.cc). Provenance goes into the PNG's text chunks.

@@ -8,9 +8,15 @@
 #include "loopbench/io/g2o.h"
 #include "loopbench/model/chi2.h"
 #include "loopbench/model/input_error.h"
+#include "loopbench/report/json_fields.h"
 #include "loopbench/report/provenance.h"
 
-namespace loopbench::cli {
+namespace loopbench {
+
+LOOPBENCH_JSON_FIELDS(SmallWorldOptions, poses, landmarks, seed, closure_radius, closure_probability,
+                      sigma_xy, sigma_theta, sigma_point)
+
+namespace cli {
 namespace {
 
 // Writes DIR/world.g2o (the problem as generated, at dead reckoning) and DIR/truth.g2o (the same graph with
@@ -44,14 +50,7 @@ int RunGenerateSmall(const GenerateSmallCommandOptions& o) {
 
   nlohmann::json info;
   info["world"] = "small";
-  info["options"] = {{"poses", options.poses},
-                     {"landmarks", options.landmarks},
-                     {"seed", options.seed},
-                     {"closure_radius", options.closure_radius},
-                     {"closure_probability", options.closure_probability},
-                     {"sigma_xy", options.sigma_xy},
-                     {"sigma_theta", options.sigma_theta},
-                     {"sigma_point", options.sigma_point}};
+  info["options"] = options;
   info["poses"] = world.problem.poses.size();
   info["points"] = world.problem.points.size();
   info["pose_edges"] = world.problem.edges.size();
@@ -92,4 +91,5 @@ int RunGenerateBuilding(const GenerateBuildingCommandOptions& o) {
   return 0;
 }
 
-}  // namespace loopbench::cli
+}  // namespace cli
+}  // namespace loopbench

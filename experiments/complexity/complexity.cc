@@ -9,6 +9,7 @@
 #include <tuple>
 
 #include "loopbench/experiments/run_support.h"
+#include "loopbench/report/json_fields.h"
 #include "loopbench/report/provenance.h"
 #include "summary.h"
 #include "worlds.h"
@@ -151,31 +152,22 @@ bool Options::IsValid(std::string* error) const {
   return true;
 }
 
+LOOPBENCH_JSON_FIELDS(Options, seed, million_seed, worlds, out_dir, run_ekf, run_cekf, run_ceres,
+                      ceres_max_seconds, ceres_max_iterations, run_quality, quick)
+
 json ToJson(const Options& o) {
-  return {{"seed", o.seed},
-          {"million_seed", o.million_seed},
-          {"worlds", o.worlds},
-          {"out_dir", o.out_dir},
-          {"treemap",
-           {{"sparsification_distance", o.treemap.sparsification_distance},
-            {"memory_every", o.treemap.memory_every}}},
-          {"ekf", {{"max_landmarks", o.ekf.max_landmarks}, {"max_seconds", o.ekf.max_seconds}}},
-          {"cekf",
-           {{"max_landmarks", o.cekf.max_landmarks},
-            {"max_seconds", o.cekf.max_seconds},
-            {"max_area_landmarks", o.cekf.max_area_landmarks},
-            {"keep_recent_steps", o.cekf.keep_recent_steps}}},
-          {"run_ekf", o.run_ekf},
-          {"run_cekf", o.run_cekf},
-          {"run_ceres", o.run_ceres},
-          {"ceres_max_seconds", o.ceres_max_seconds},
-          {"ceres_max_iterations", o.ceres_max_iterations},
-          {"run_quality", o.run_quality},
-          {"quality",
-           {{"max_landmarks", o.quality.max_landmarks},
-            {"max_iterations", o.quality.max_iterations},
-            {"profile_iterations", o.quality.profile_iterations}}},
-          {"quick", o.quick}};
+  json j = o;
+  j["treemap"] = {{"sparsification_distance", o.treemap.sparsification_distance},
+                  {"memory_every", o.treemap.memory_every}};
+  j["ekf"] = {{"max_landmarks", o.ekf.max_landmarks}, {"max_seconds", o.ekf.max_seconds}};
+  j["cekf"] = {{"max_landmarks", o.cekf.max_landmarks},
+               {"max_seconds", o.cekf.max_seconds},
+               {"max_area_landmarks", o.cekf.max_area_landmarks},
+               {"keep_recent_steps", o.cekf.keep_recent_steps}};
+  j["quality"] = {{"max_landmarks", o.quality.max_landmarks},
+                  {"max_iterations", o.quality.max_iterations},
+                  {"profile_iterations", o.quality.profile_iterations}};
+  return j;
 }
 
 PowerFit FitPower(const std::vector<double>& x, const std::vector<double>& y) {

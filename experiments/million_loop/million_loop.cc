@@ -18,6 +18,7 @@
 #include "check.h"
 #include "loopbench/experiments/run_support.h"
 #include "loopbench/plots/frames.h"
+#include "loopbench/report/json_fields.h"
 #include "loopbench/report/provenance.h"
 #include "loopbench/treemap/slam2d_driver.h"
 #include "loopbench/treemap/solve.h"
@@ -99,33 +100,21 @@ bool Options::IsValid(std::string* error) const {
   return true;
 }
 
+LOOPBENCH_JSON_FIELDS(Options, window, sparsify, sparsification_distance, first_pose_variance, budget_factor,
+                      rotate_joined, rotate_max_leaves, rotate_checks, checkpoint_seconds, block,
+                      full_estimate_every, memory_walk_every, loop_gap, slow_step_ms, ceres_check,
+                      linear_tolerance, optimum_fraction, out_dir)
+
 json ToJson(const Options& o) {
-  return {{"world", o.world.ToJson()},
-          {"window", o.window},
-          {"sparsify", o.sparsify},
-          {"sparsification_distance", o.sparsification_distance},
-          {"first_pose_variance", o.first_pose_variance},
-          {"budget_factor", o.budget_factor},
-          {"storage", o.storage == TreemapOptions::Storage::kFloat ? "float" : "double"},
-          {"rotate_joined", o.rotate_joined},
-          {"rotate_max_leaves", o.rotate_max_leaves},
-          {"rotate_checks", o.rotate_checks},
-          {"checkpoint_seconds", o.checkpoint_seconds},
-          {"block", o.block},
-          {"full_estimate_every", o.full_estimate_every},
-          {"memory_walk_every", o.memory_walk_every},
-          {"loop_gap", o.loop_gap},
-          {"slow_step_ms", o.slow_step_ms},
-          {"ceres_check", o.ceres_check},
-          {"linear_tolerance", o.linear_tolerance},
-          {"optimum_fraction", o.optimum_fraction},
-          {"frames",
-           {{"dir", o.frames.dir},
-            {"every", o.frames.every},
-            {"from", o.frames.from},
-            {"to", o.frames.to},
-            {"size", {o.frames.width, o.frames.height}}}},
-          {"out_dir", o.out_dir}};
+  json j = o;
+  j["world"] = o.world.ToJson();
+  j["storage"] = o.storage == TreemapOptions::Storage::kFloat ? "float" : "double";
+  j["frames"] = {{"dir", o.frames.dir},
+                 {"every", o.frames.every},
+                 {"from", o.frames.from},
+                 {"to", o.frames.to},
+                 {"size", {o.frames.width, o.frames.height}}};
+  return j;
 }
 
 Result Run(const Options& o) {

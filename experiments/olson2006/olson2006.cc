@@ -23,6 +23,7 @@
 #include "loopbench/plots/frames.h"
 #include "loopbench/relax/gauss_seidel.h"
 #include "loopbench/relax/mlr.h"
+#include "loopbench/report/json_fields.h"
 #include "loopbench/report/provenance.h"
 #include "loopbench/sgd/olson.h"
 #include "loopbench/sim/manhattan.h"
@@ -265,32 +266,13 @@ bool Options::IsValid(std::string* error) const {
   return true;
 }
 
-json ToJson(const Options& o) {
-  return {{"poses", o.poses},
-          {"seed", o.seed},
-          {"files", o.files},
-          {"seconds_per_engine", o.seconds_per_engine},
-          {"max_gauss_seidel_sweeps", o.max_gauss_seidel_sweeps},
-          {"max_mlr_cycles", o.max_mlr_cycles},
-          {"max_sgd_iterations", o.max_sgd_iterations},
-          {"rotation_noise", o.rotation_noise},
-          {"poor_files", o.poor_files},
-          {"poor_sgd_iterations", o.poor_sgd_iterations},
-          {"ceres_max_iterations", o.ceres_max_iterations},
-          {"scale_poses", o.scale_poses},
-          {"scale_iterations", o.scale_iterations},
-          {"parts", o.parts},
-          {"out_dir", o.out_dir},
-          {"frames_dir", o.frames_dir},
-          {"frames_every", o.frames_every},
-          {"generated", o.generated},
-          {"tag", o.tag},
-          {"state_space", o.state_space},
-          {"state_space_seconds", o.state_space_seconds},
-          {"state_space_max_iterations", o.state_space_max_iterations},
-          {"state_space_sizes", o.state_space_sizes},
-          {"state_space_scaling_iterations", o.state_space_scaling_iterations}};
-}
+LOOPBENCH_JSON_FIELDS(Options, poses, seed, files, seconds_per_engine, max_gauss_seidel_sweeps,
+                      max_mlr_cycles, max_sgd_iterations, rotation_noise, poor_files, poor_sgd_iterations,
+                      ceres_max_iterations, scale_poses, scale_iterations, parts, out_dir, frames_dir,
+                      frames_every, generated, tag, state_space, state_space_seconds,
+                      state_space_max_iterations, state_space_sizes, state_space_scaling_iterations)
+
+json ToJson(const Options& o) { return o; }
 
 namespace {
 

@@ -15,6 +15,7 @@
 #include "loopbench/model/chi2.h"
 #include "loopbench/model/initialise.h"
 #include "loopbench/model/quality.h"
+#include "loopbench/report/json_fields.h"
 #include "loopbench/report/provenance.h"
 #include "online.h"
 #include "summary.h"
@@ -224,13 +225,12 @@ bool Options::IsValid(std::string* error) const {
   return sgd.IsValid(error);
 }
 
+LOOPBENCH_JSON_FIELDS(Options, file, every, batch_every, timing_runs, out_dir)
+
 json ToJson(const Options& o) {
-  return {{"file", o.file},
-          {"every", o.every},
-          {"sgd", loopbench::ToJson(o.sgd)},
-          {"batch_every", o.batch_every},
-          {"timing_runs", o.timing_runs},
-          {"out_dir", o.out_dir}};
+  json j = o;
+  j["sgd"] = loopbench::ToJson(o.sgd);
+  return j;
 }
 
 std::string Run(const Options& o) {

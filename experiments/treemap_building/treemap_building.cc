@@ -13,6 +13,7 @@
 #include "loopbench/io/format.h"
 #include "loopbench/model/chi2.h"
 #include "loopbench/model/input_error.h"
+#include "loopbench/report/json_fields.h"
 #include "loopbench/report/provenance.h"
 #include "loopbench/sim/building.h"
 #include "loopbench/treemap/cost_model.h"
@@ -127,33 +128,16 @@ bool Options::IsValid(std::string* error) const {
   return true;
 }
 
+LOOPBENCH_JSON_FIELDS(Options, seed, laps, corridors_first, in, truth, out_dir, window,
+                      sparsification_distance, join_factor, rotate_joined, rotate_max_leaves, rotate_checks,
+                      first_pose_variance, repetitions, exact_relinearizations, series_every, loop_gap,
+                      nonlinear_optimum, fit_cost_model, write_maps, frames_dir, frames_every, plan, variants)
+
 json ToJson(const Options& o) {
-  return {{"seed", o.seed},
-          {"laps", o.laps},
-          {"corridors_first", o.corridors_first},
-          {"in", o.in},
-          {"truth", o.truth},
-          {"out_dir", o.out_dir},
-          {"window", o.window},
-          {"storage", o.storage == TreemapOptions::Storage::kFloat ? "float" : "double"},
-          {"sparsification_distance", o.sparsification_distance},
-          {"join_factor", o.join_factor},
-          {"rotate_joined", o.rotate_joined},
-          {"rotate_max_leaves", o.rotate_max_leaves},
-          {"rotate_checks", o.rotate_checks},
-          {"first_pose_variance", o.first_pose_variance},
-          {"repetitions", o.repetitions},
-          {"exact_relinearizations", o.exact_relinearizations},
-          {"series_every", o.series_every},
-          {"loop_gap", o.loop_gap},
-          {"nonlinear_optimum", o.nonlinear_optimum},
-          {"fit_cost_model", o.fit_cost_model},
-          {"write_maps", o.write_maps},
-          {"frames_dir", o.frames_dir},
-          {"frames_every", o.frames_every},
-          {"frame_size", {o.frame_width, o.frame_height}},
-          {"plan", o.plan},
-          {"variants", o.variants}};
+  json j = o;
+  j["storage"] = o.storage == TreemapOptions::Storage::kFloat ? "float" : "double";
+  j["frame_size"] = {o.frame_width, o.frame_height};
+  return j;
 }
 
 std::string Run(const Options& o) {

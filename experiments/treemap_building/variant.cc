@@ -238,15 +238,7 @@ VariantResult RunVariant(const VariantSpec& v, const Input& in, const std::vecto
                {"height_max_over_steps", max_height},
                {"deterministic_over_runs",
                 std::all_of(qr_totals.begin(), qr_totals.end(), [&](auto q) { return q == qr_totals[0]; })}};
-  r["driver"] = {{"steps", ds.steps},
-                 {"poses", ds.poses},
-                 {"landmarks", ds.landmarks},
-                 {"links", ds.links},
-                 {"observations", ds.observations},
-                 {"relinearizations", ds.relinearizations},
-                 {"rotated_leaves", ds.rotated_leaves},
-                 {"dropped_poses", ds.dropped_poses},
-                 {"sparsified_poses", ds.sparsified_poses}};
+  r["driver"] = ToJson(ds);
   r["memory"] = MemoryGrowthJson(trace, extra);
   r["memory"]["current_rss_mb_after_run"] = rss_after_run;
   r["memory"]["peak_rss_mb_so_far"] = experiments::PeakRssMegabytes();

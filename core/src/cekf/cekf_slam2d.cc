@@ -11,6 +11,7 @@
 #include <string>
 
 #include "ekf/ekf_common.h"
+#include "loopbench/report/json_fields.h"
 
 namespace loopbench {
 
@@ -162,23 +163,20 @@ void CekfSlam2D::UpdateCounters() {
   summary_.auxiliary_bytes = sizeof(double) * (k * k + k * a0 + a0 * a0 + a0 + k);
 }
 
+// The EKF's keys, then the CEKF's own.
+LOOPBENCH_JSON_FIELDS(CekfOptions, max_area_landmarks, keep_recent_steps)
+LOOPBENCH_JSON_FIELDS(CekfSummary, global_updates, switches_inactive, switches_full, area_landmarks,
+                      max_area_landmarks_seen, area_start_dimension, global_update_rows, auxiliary_bytes)
+
 nlohmann::json ToJson(const CekfOptions& o) {
   nlohmann::json j = ToJson(static_cast<const EkfOptions&>(o));
-  j["max_area_landmarks"] = o.max_area_landmarks;
-  j["keep_recent_steps"] = o.keep_recent_steps;
+  j.update(nlohmann::json(o));
   return j;
 }
 
 nlohmann::json ToJson(const CekfSummary& s) {
   nlohmann::json j = ToJson(static_cast<const EkfSummary&>(s));
-  j["global_updates"] = s.global_updates;
-  j["switches_inactive"] = s.switches_inactive;
-  j["switches_full"] = s.switches_full;
-  j["area_landmarks"] = s.area_landmarks;
-  j["max_area_landmarks_seen"] = s.max_area_landmarks_seen;
-  j["area_start_dimension"] = s.area_start_dimension;
-  j["global_update_rows"] = s.global_update_rows;
-  j["auxiliary_bytes"] = s.auxiliary_bytes;
+  j.update(nlohmann::json(s));
   return j;
 }
 

@@ -2,20 +2,19 @@
 #include <string>
 
 #include "loopbench/ceres/ground_truth.h"
+#include "loopbench/report/json_fields.h"
 
 namespace loopbench {
+
+LOOPBENCH_JSON_FIELDS(GroundTruthRun, initial_chi2, final_chi2, iterations, seconds, converged, termination)
+LOOPBENCH_JSON_FIELDS(GroundTruthOptions, max_iterations, function_tolerance, gradient_tolerance,
+                      parameter_tolerance, minima_tolerance, num_threads)
+
 namespace {
 
 nlohmann::json ToJson(const GroundTruthRun& run) {
-  nlohmann::json json = {
-      {"init", std::string(ToString(run.initialisation))},
-      {"initial_chi2", run.initial_chi2},
-      {"final_chi2", run.final_chi2},
-      {"iterations", run.iterations},
-      {"seconds", run.seconds},
-      {"converged", run.converged},
-      {"termination", run.termination},
-  };
+  nlohmann::json json = run;
+  json["init"] = std::string(ToString(run.initialisation));
   if (run.initialisation == Initialisation::kIncremental) json["start"] = ToJson(run.start);
   return json;
 }
@@ -25,16 +24,10 @@ nlohmann::json ToJson(const GroundTruthRun& run) {
 nlohmann::json ToJson(const GroundTruthOptions& options) {
   nlohmann::json inits = nlohmann::json::array();
   for (Initialisation init : options.initialisations) inits.push_back(std::string(ToString(init)));
-  return {
-      {"initialisations", inits},
-      {"max_iterations", options.max_iterations},
-      {"function_tolerance", options.function_tolerance},
-      {"gradient_tolerance", options.gradient_tolerance},
-      {"parameter_tolerance", options.parameter_tolerance},
-      {"minima_tolerance", options.minima_tolerance},
-      {"num_threads", options.num_threads},
-      {"incremental", ToJson(options.incremental)},
-  };
+  nlohmann::json json = options;
+  json["initialisations"] = inits;
+  json["incremental"] = ToJson(options.incremental);
+  return json;
 }
 
 // The top-level chi2, iterations and converged are the best run's; "seconds" is the wall time of all runs.

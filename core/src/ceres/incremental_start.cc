@@ -12,6 +12,7 @@
 
 #include "loopbench/geometry/angles.h"
 #include "loopbench/gn/gauss_newton.h"
+#include "loopbench/report/json_fields.h"
 
 namespace loopbench {
 namespace {
@@ -182,15 +183,12 @@ void InitialiseStart(Initialisation init, const IncrementalStartOptions& options
   if (summary != nullptr) *summary = std::move(s);
 }
 
-nlohmann::json ToJson(const IncrementalStartOptions& o) {
-  return {{"first_solve_poses", o.first_solve_poses},
-          {"growth", o.growth},
-          {"max_iterations", o.max_iterations},
-          {"function_tolerance", o.function_tolerance}};
-}
+LOOPBENCH_JSON_FIELDS(IncrementalStartOptions, first_solve_poses, growth, max_iterations, function_tolerance)
 
-nlohmann::json ToJson(const IncrementalStartSummary& s) {
-  return {{"prefix_poses", s.prefix_poses}, {"gn_iterations", s.gn_iterations}, {"seconds", s.seconds}};
-}
+nlohmann::json ToJson(const IncrementalStartOptions& o) { return o; }
+
+LOOPBENCH_JSON_FIELDS(IncrementalStartSummary, prefix_poses, gn_iterations, seconds)
+
+nlohmann::json ToJson(const IncrementalStartSummary& s) { return s; }
 
 }  // namespace loopbench

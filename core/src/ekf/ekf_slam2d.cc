@@ -7,6 +7,7 @@
 
 #include "ekf/ekf_common.h"
 #include "loopbench/model/residuals.h"
+#include "loopbench/report/json_fields.h"
 
 namespace loopbench {
 
@@ -119,29 +120,22 @@ Vector2 EkfSlam2D::Landmark(int id) const {
   return mean_.segment<2>(i);
 }
 
+LOOPBENCH_JSON_FIELDS(EkfOptions, reserve_landmarks, growth_factor, joint_update)
+
 nlohmann::json ToJson(const EkfOptions& o) {
   nlohmann::json p = nlohmann::json::array();
   for (int r = 0; r < 3; ++r)
     p.push_back(
         {o.first_pose_covariance(r, 0), o.first_pose_covariance(r, 1), o.first_pose_covariance(r, 2)});
-  return {{"first_pose_covariance", p},
-          {"reserve_landmarks", o.reserve_landmarks},
-          {"growth_factor", o.growth_factor},
-          {"joint_update", o.joint_update}};
+  nlohmann::json j = o;
+  j["first_pose_covariance"] = p;
+  return j;
 }
 
-nlohmann::json ToJson(const EkfSummary& s) {
-  return {{"predictions", s.predictions},
-          {"augmentations", s.augmentations},
-          {"updates", s.updates},
-          {"update_rows", s.update_rows},
-          {"floored_blocks", s.floored_blocks},
-          {"reallocations", s.reallocations},
-          {"landmarks", s.landmarks},
-          {"state_dimension", s.state_dimension},
-          {"covariance_bytes", s.covariance_bytes},
-          {"allocated_bytes", s.allocated_bytes},
-          {"peak_allocated_bytes", s.peak_allocated_bytes}};
-}
+LOOPBENCH_JSON_FIELDS(EkfSummary, predictions, augmentations, updates, update_rows, floored_blocks,
+                      reallocations, landmarks, state_dimension, covariance_bytes, allocated_bytes,
+                      peak_allocated_bytes)
+
+nlohmann::json ToJson(const EkfSummary& s) { return s; }
 
 }  // namespace loopbench

@@ -113,66 +113,51 @@ EngineSummary RunTreemap(const TreemapSolveOptions& o, Problem2D* problem) {
   return out;
 }
 
-// The EKF over the problem's steps (registry.h): the gauge is the first pose, known exactly.
-EngineSummary RunEkf(const EkfOptions& o, Problem2D* problem) {
+// A filter (the EKF or the compressed EKF) over the problem's steps (registry.h): the gauge is the first
+// pose, known exactly; each pose keeps its estimate right after its own step. The timing covers the steps
+// and the final call of `finish` (the CEKF's pending global update), not the chi2 evaluations.
+template <typename Filter, typename Options, typename Finish>
+EngineSummary RunFilter(const std::string& engine, const Options& o, Problem2D* problem, Finish finish) {
   ProblemStepSource steps(*problem);
   if (!steps.odometry_only()) {
-    throw std::invalid_argument("engine 'ekf' takes landmark problems with odometry only (no loop closures)");
+    throw std::invalid_argument("engine '" + engine +
+                                "' takes landmark problems with odometry only (no loop closures)");
   }
   const std::vector<int> gauge = problem->GaugePoses();
   if (!problem->fixed_points.empty() || gauge.size() != 1 || gauge.front() != steps.first_pose()) {
-    throw std::invalid_argument("engine 'ekf' needs the lowest-id pose as the only fixed vertex");
+    throw std::invalid_argument("engine '" + engine + "' needs the lowest-id pose as the only fixed vertex");
   }
   EngineSummary out;
-  out.engine = "ekf";
+  out.engine = engine;
   out.initial_chi2 = Chi2(*problem);
-  EkfSlam2D ekf(o, problem->poses[static_cast<size_t>(steps.first_pose())].estimate);
+  Filter filter(o, problem->poses[static_cast<size_t>(steps.first_pose())].estimate);
   double seconds = 0;
   for (Step step; steps.Next(&step);) {
     const auto t0 = std::chrono::steady_clock::now();
-    ekf.Apply(step);
+    filter.Apply(step);
     seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    problem->poses[static_cast<size_t>(step.pose)].estimate = ekf.pose();
+    problem->poses[static_cast<size_t>(step.pose)].estimate = filter.pose();
     ++out.iterations;
   }
-  for (int id : ekf.landmark_ids()) problem->points[static_cast<size_t>(id)].estimate = ekf.Landmark(id);
-  out.seconds = seconds;
+  const auto t0 = std::chrono::steady_clock::now();
+  finish(filter);
+  out.seconds = seconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  for (int id : filter.landmark_ids())
+    problem->points[static_cast<size_t>(id)].estimate = filter.Landmark(id);
   out.final_chi2 = Chi2(*problem);
-  out.details = ToJson(ekf.summary());
+  out.details = ToJson(filter.summary());
   out.details["poses"] = "filtered: each pose as estimated right after its own step";
   out.options = ToJson(o);
   return out;
 }
 
-// The compressed EKF over the problem's steps, as the EKF, with the pending global update applied at the
-// end so that every landmark holds its final estimate.
+EngineSummary RunEkf(const EkfOptions& o, Problem2D* problem) {
+  return RunFilter<EkfSlam2D>("ekf", o, problem, [](EkfSlam2D&) {});
+}
+
+// With the pending global update applied at the end, so that every landmark holds its final estimate.
 EngineSummary RunCekf(const CekfOptions& o, Problem2D* problem) {
-  ProblemStepSource steps(*problem);
-  if (!steps.odometry_only()) {
-    throw std::invalid_argument("engine 'cekf' takes odometry-only landmark problems (no loop closures)");
-  }
-  const std::vector<int> gauge = problem->GaugePoses();
-  if (!problem->fixed_points.empty() || gauge.size() != 1 || gauge.front() != steps.first_pose()) {
-    throw std::invalid_argument("engine 'cekf' needs the lowest-id pose as the only fixed vertex");
-  }
-  EngineSummary out;
-  out.engine = "cekf";
-  out.initial_chi2 = Chi2(*problem);
-  CekfSlam2D cekf(o, problem->poses[static_cast<size_t>(steps.first_pose())].estimate);
-  const auto t0 = std::chrono::steady_clock::now();
-  for (Step step; steps.Next(&step);) {
-    cekf.Apply(step);
-    problem->poses[static_cast<size_t>(step.pose)].estimate = cekf.pose();
-    ++out.iterations;
-  }
-  cekf.GlobalUpdate();
-  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  for (int id : cekf.landmark_ids()) problem->points[static_cast<size_t>(id)].estimate = cekf.Landmark(id);
-  out.final_chi2 = Chi2(*problem);
-  out.details = ToJson(cekf.summary());
-  out.details["poses"] = "filtered: each pose as estimated right after its own step";
-  out.options = ToJson(o);
-  return out;
+  return RunFilter<CekfSlam2D>("cekf", o, problem, [](CekfSlam2D& cekf) { cekf.GlobalUpdate(); });
 }
 
 EngineSummary RunGaussNewton(const GaussNewtonOptions& o, Problem2D* problem) {
@@ -348,10 +333,7 @@ json ToJson(const EngineSummary& s, bool with_trace) {
   if (with_trace && !s.step_trace.is_null()) {
     out["trace"] = s.step_trace;
   } else if (with_trace) {
-    json trace = json::array();
-    for (const TracePoint& t : s.trace)
-      trace.push_back({{"iteration", t.iteration}, {"seconds", t.seconds}, {"chi2", t.chi2}});
-    out["trace"] = trace;
+    out["trace"] = s.trace;
   }
   return out;
 }

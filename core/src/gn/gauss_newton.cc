@@ -13,6 +13,7 @@
 #include "loopbench/model/chi2.h"
 #include "loopbench/model/input_error.h"
 #include "loopbench/model/validate.h"
+#include "loopbench/report/json_fields.h"
 
 namespace loopbench {
 namespace {
@@ -246,36 +247,22 @@ GaussNewtonSummary SolveGaussNewton(const GaussNewtonOptions& options, Problem2D
   return s;
 }
 
-nlohmann::json ToJson(const GaussNewtonOptions& o) {
-  return {{"max_iterations", o.max_iterations}, {"function_tolerance", o.function_tolerance},
-          {"step_tolerance", o.step_tolerance}, {"initial_lambda", o.initial_lambda},
-          {"max_lambda", o.max_lambda},         {"supernodal", o.supernodal}};
-}
+LOOPBENCH_JSON_FIELDS(GaussNewtonOptions, max_iterations, function_tolerance, step_tolerance, initial_lambda,
+                      max_lambda, supernodal)
+LOOPBENCH_JSON_FIELDS(GaussNewtonSummary, iterations, accepted_steps, rejected_steps, seconds, initial_chi2,
+                      final_chi2, converged, stop_reason, final_lambda, variables, nonzeros, factor_nonzeros,
+                      supernodal, trace)
+
+nlohmann::json ToJson(const GaussNewtonOptions& o) { return o; }
 
 nlohmann::json ToJson(const GaussNewtonSummary& s) {
-  nlohmann::json trace = nlohmann::json::array();
-  for (const TracePoint& t : s.trace)
-    trace.push_back({{"iteration", t.iteration}, {"seconds", t.seconds}, {"chi2", t.chi2}});
-  return {{"iterations", s.iterations},
-          {"accepted_steps", s.accepted_steps},
-          {"rejected_steps", s.rejected_steps},
-          {"seconds", s.seconds},
-          {"initial_chi2", s.initial_chi2},
-          {"final_chi2", s.final_chi2},
-          {"converged", s.converged},
-          {"stop_reason", s.stop_reason},
-          {"final_lambda", s.final_lambda},
-          {"variables", s.variables},
-          {"nonzeros", s.nonzeros},
-          {"factor_nonzeros", s.factor_nonzeros},
-          {"supernodal", s.supernodal},
-          {"phase_seconds",
-           {{"setup", s.setup_seconds},
-            {"assembly", s.assembly_seconds},
-            {"factorization", s.factor_seconds},
-            {"solve", s.solve_seconds},
-            {"evaluate", s.evaluate_seconds}}},
-          {"trace", trace}};
+  nlohmann::json j = s;
+  j["phase_seconds"] = {{"setup", s.setup_seconds},
+                        {"assembly", s.assembly_seconds},
+                        {"factorization", s.factor_seconds},
+                        {"solve", s.solve_seconds},
+                        {"evaluate", s.evaluate_seconds}};
+  return j;
 }
 
 }  // namespace loopbench

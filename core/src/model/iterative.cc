@@ -3,6 +3,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "loopbench/report/json_fields.h"
+
 namespace loopbench {
 
 bool StoppingRule::IsValid(std::string* error) const {
@@ -26,20 +28,15 @@ std::string IterativeSummary::BriefReport() const {
   return out.str();
 }
 
-nlohmann::json ToJson(const StoppingRule& rule) {
-  return {{"max_iterations", rule.max_iterations},
-          {"max_seconds", rule.max_seconds},
-          {"relative_decrease", rule.relative_decrease}};
+void to_json(nlohmann::json& j, const TracePoint& p) {
+  j = {{"iteration", p.iteration}, {"seconds", p.seconds}, {"chi2", p.chi2}};
 }
 
-nlohmann::json ToJson(const IterativeSummary& s) {
-  nlohmann::json trace = nlohmann::json::array();
-  for (const TracePoint& p : s.trace)
-    trace.push_back({{"iteration", p.iteration}, {"seconds", p.seconds}, {"chi2", p.chi2}});
-  return {{"engine", s.engine},           {"iterations", s.iterations},
-          {"seconds", s.seconds},         {"initial_chi2", s.initial_chi2},
-          {"final_chi2", s.final_chi2},   {"converged", s.converged},
-          {"stop_reason", s.stop_reason}, {"trace", trace}};
-}
+LOOPBENCH_JSON_FIELDS(StoppingRule, max_iterations, max_seconds, relative_decrease)
+LOOPBENCH_JSON_FIELDS(IterativeSummary, engine, iterations, seconds, initial_chi2, final_chi2, converged,
+                      stop_reason, trace)
+
+nlohmann::json ToJson(const StoppingRule& rule) { return rule; }
+nlohmann::json ToJson(const IterativeSummary& s) { return s; }
 
 }  // namespace loopbench

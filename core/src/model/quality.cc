@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "loopbench/model/chi2.h"
+#include "loopbench/report/json_fields.h"
 
 namespace loopbench {
 
@@ -61,15 +62,13 @@ MapQuality CompareToOptimum(const Problem2D& estimate, const Problem2D& optimum,
   return q;
 }
 
+LOOPBENCH_JSON_FIELDS(MapQuality, chi2, chi2_star, delta_chi2, dof, delta_chi2_per_dof, rms_to_optimum_m)
+
 nlohmann::json ToJson(const MapQuality& q) {
-  return {{"chi2", q.chi2},
-          {"chi2_star", q.chi2_star},
-          {"delta_chi2", q.delta_chi2},
-          {"dof", q.dof},
-          {"delta_chi2_per_dof", q.delta_chi2_per_dof},
-          {"rms_to_optimum_m", q.rms_to_optimum_m},
-          {"rms_to_truth_m",
-           std::isnan(q.rms_to_truth_m) ? nlohmann::json(nullptr) : nlohmann::json(q.rms_to_truth_m)}};
+  nlohmann::json j = q;
+  j["rms_to_truth_m"] =
+      std::isnan(q.rms_to_truth_m) ? nlohmann::json(nullptr) : nlohmann::json(q.rms_to_truth_m);
+  return j;
 }
 
 }  // namespace loopbench

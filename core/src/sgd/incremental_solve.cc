@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "loopbench/model/chi2.h"
+#include "loopbench/report/json_fields.h"
 #include "loopbench/sgd/incremental.h"
 
 namespace loopbench {
@@ -87,33 +88,16 @@ SgdIncrementalSummary SolveSgdIncremental(const SgdIncrementalOptions& options, 
   return s;
 }
 
-nlohmann::json ToJson(const SgdIncrementalOptions& o) {
-  return {{"updates_per_step", o.updates_per_step},
-          {"relaxations_per_step", o.relaxations_per_step},
-          {"relaxation", o.relaxation},
-          {"decay", o.decay},
-          {"volatile_sigmas", o.volatile_sigmas},
-          {"final_passes", o.final_passes}};
-}
+LOOPBENCH_JSON_FIELDS(SgdIncrementalOptions, updates_per_step, relaxations_per_step, relaxation, decay,
+                      volatile_sigmas, final_passes)
 
-nlohmann::json ToJson(const SgdIncrementalSummary& s) {
-  return {{"steps", s.steps},
-          {"constraints", s.constraints},
-          {"updates", s.updates},
-          {"max_updates_in_a_step", s.max_updates_in_a_step},
-          {"increments_touched", s.increments_touched},
-          {"max_increments_in_a_step", s.max_increments_in_a_step},
-          {"relaxations", s.relaxations},
-          {"final_passes", s.final_passes},
-          {"step_seconds", s.step_seconds},
-          {"mean_step_seconds", s.mean_step_seconds},
-          {"max_step_seconds", s.max_step_seconds},
-          {"slowest_step", s.slowest_step},
-          {"final_pass_seconds", s.final_pass_seconds},
-          {"seconds", s.seconds},
-          {"initial_chi2", s.initial_chi2},
-          {"incremental_chi2", s.incremental_chi2},
-          {"final_chi2", s.final_chi2}};
-}
+nlohmann::json ToJson(const SgdIncrementalOptions& o) { return o; }
+
+LOOPBENCH_JSON_FIELDS(SgdIncrementalSummary, steps, constraints, updates, max_updates_in_a_step,
+                      increments_touched, max_increments_in_a_step, relaxations, final_passes, step_seconds,
+                      mean_step_seconds, max_step_seconds, slowest_step, final_pass_seconds, seconds,
+                      initial_chi2, incremental_chi2, final_chi2)
+
+nlohmann::json ToJson(const SgdIncrementalSummary& s) { return s; }
 
 }  // namespace loopbench

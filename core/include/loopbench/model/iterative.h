@@ -58,6 +58,7 @@ IterativeSummary RunIterations(const std::string& engine, const StoppingRule& ru
 
 nlohmann::json ToJson(const StoppingRule& rule);
 nlohmann::json ToJson(const IterativeSummary& summary);
+void to_json(nlohmann::json& j, const TracePoint& point);  // {iteration, seconds, chi2}: a trace's row
 
 }  // namespace loopbench
 

@@ -77,6 +77,7 @@ TreemapSummary SolveTreemap(const TreemapSolveOptions& options, Problem2D* probl
 
 // The backend's counters (worst_case_cost in modelled seconds).
 nlohmann::json ToJson(const TreemapStats& stats);
+nlohmann::json ToJson(const Slam2DStats& stats);  // the driver's counters, without the backend's
 nlohmann::json ToJson(const TreemapSolveOptions& options);
 // Includes "trace" (one object per step); callers writing it elsewhere erase it.
 nlohmann::json ToJson(const TreemapSummary& summary);
