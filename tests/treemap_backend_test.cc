@@ -106,6 +106,21 @@ void ExpectMatchesReference(Treemap* t, const std::map<int, TreemapLeaf>& model,
   }
   EXPECT_NEAR(t->MinimumCost(), dense.minimum_cost, 1e-9 * (1.0 + dense.minimum_cost));
 
+  // In place, over an array holding other values: the used variables get the estimate, the rest stay.
+  std::vector<double> in_place(static_cast<size_t>(x.size()) + 2, -7.0);
+  EXPECT_EQ(t->EstimateInto(in_place), static_cast<int>(uses.size()));
+  for (size_t v = 0; v < in_place.size(); ++v) {
+    if (uses.count(static_cast<int>(v))) {
+      ASSERT_NEAR(in_place[v], dense.estimate[v], 1e-9 * (1.0 + std::abs(dense.estimate[v]))) << v;
+    } else {
+      ASSERT_EQ(in_place[v], -7.0) << "unused variable " << v;
+    }
+  }
+  if (x.size() > 0) {
+    std::vector<double> too_small(static_cast<size_t>(x.size()) - 1);
+    EXPECT_THROW(t->EstimateInto(too_small), std::invalid_argument);
+  }
+
   // Restricted estimate of a few random variables.
   std::vector<int> used;
   for (const auto& [v, c] : uses) used.push_back(v);

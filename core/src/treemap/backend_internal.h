@@ -52,6 +52,7 @@ class Treemap::Impl {
   void Optimize();
   void Update();
   Eigen::VectorXd Estimate();
+  int EstimateInto(std::span<double> x);
   std::vector<double> Estimate(const std::vector<int>& variables);
   double MinimumCost();
 
@@ -172,8 +173,7 @@ class Treemap::Impl {
   bool TryJoin(int node);
   int ReplaceByLeaf(int node, TreemapLeaf leaf);
   void Enqueue(int node);
-  void BackSubstitute(int node, Eigen::VectorXd* x, std::vector<double>* rhs,
-                      std::vector<double>* widened) const;
+  void BackSubstitute(int node, double* x, std::vector<double>* rhs, std::vector<double>* widened) const;
   bool single() const { return options_.storage == TreemapOptions::Storage::kFloat; }
   void CountMemory(TreemapStats* stats) const;  // the byte fields (backend_memory.cc)
   void EnsureVariable(int variable);

@@ -32,7 +32,9 @@ Treemap& Treemap::operator=(Treemap&& other) noexcept {
   return *this;
 }
 
-int Treemap::AddLeaf(TreemapLeaf leaf, bool integrable) { return impl_->AddLeaf(std::move(leaf), integrable); }
+int Treemap::AddLeaf(TreemapLeaf leaf, bool integrable) {
+  return impl_->AddLeaf(std::move(leaf), integrable);
+}
 void Treemap::UpdateLeaf(int id, TreemapLeaf leaf) { impl_->UpdateLeaf(id, std::move(leaf)); }
 void Treemap::RemoveLeaf(int id) { impl_->RemoveLeaf(id); }
 void Treemap::Reserve(int variables, int leaves) { impl_->Reserve(variables, leaves); }
@@ -43,6 +45,7 @@ bool Treemap::SparsifyOut(const std::vector<int>& variables) { return impl_->Spa
 void Treemap::Optimize() { impl_->Optimize(); }
 void Treemap::Update() { impl_->Update(); }
 Eigen::VectorXd Treemap::Estimate() { return impl_->Estimate(); }
+int Treemap::EstimateInto(std::span<double> x) { return impl_->EstimateInto(x); }
 std::vector<double> Treemap::Estimate(const std::vector<int>& variables) {
   return impl_->Estimate(variables);
 }

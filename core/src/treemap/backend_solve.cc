@@ -242,7 +242,7 @@ bool Treemap::Impl::ConditionalFullRank(const PackedUpper& c, int ne) {
 // docs/treemap.md §1.5: x_e = R_ee^-1 (d_e - R_ep x_p), with x_p already set by the ancestors. `rhs` and
 // `widened` (the conditional as doubles, float storage) are the caller's scratch (grown as needed), so the
 // walk over thousands of nodes allocates nothing.
-void Treemap::Impl::BackSubstitute(int node, Eigen::VectorXd* x, std::vector<double>* rhs,
+void Treemap::Impl::BackSubstitute(int node, double* x, std::vector<double>* rhs,
                                    std::vector<double>* widened) const {
   const Node& n = nodes_[node];
   const int ne = static_cast<int>(n.eliminated.size());
@@ -266,7 +266,7 @@ void Treemap::Impl::BackSubstitute(int node, Eigen::VectorXd* x, std::vector<dou
   for (int i = 0; i < ne; ++i) {  // row by row, as the rows are stored; each x_e[i] sums in Eigen's order
     const double* r = row(i) + ne;
     double sum = r[np];
-    for (int j = 0; j < np; ++j) sum -= r[j] * (*x)[n.passed[j].first];
+    for (int j = 0; j < np; ++j) sum -= r[j] * x[n.passed[j].first];
     xe[i] = sum;
   }
   if (ne <= 8) {
@@ -283,24 +283,35 @@ void Treemap::Impl::BackSubstitute(int node, Eigen::VectorXd* x, std::vector<dou
     Eigen::Map<Eigen::VectorXd> v(xe, ne);
     r_ee.triangularView<Eigen::Upper>().solveInPlace(v);
   }
-  for (int i = 0; i < ne; ++i) (*x)[n.eliminated[i]] = xe[i];
+  for (int i = 0; i < ne; ++i) x[n.eliminated[i]] = xe[i];
 }
 
 Eigen::VectorXd Treemap::Impl::Estimate() {
-  Update();
   Eigen::VectorXd x = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(total_.size()),
                                                 std::numeric_limits<double>::quiet_NaN());
+  EstimateInto({x.data(), static_cast<std::size_t>(x.size())});
+  return x;
+}
+
+int Treemap::Impl::EstimateInto(std::span<double> x) {
+  if (x.size() < total_.size()) {
+    throw std::invalid_argument("treemap: EstimateInto needs room for " + std::to_string(total_.size()) +
+                                " variables, got " + std::to_string(x.size()));
+  }
+  Update();
   std::vector<int> stack;
   std::vector<double> rhs, widened;
+  int written = 0;
   if (root_ >= 0) stack.push_back(root_);
   while (!stack.empty()) {
     const int n = stack.back();
     stack.pop_back();
-    BackSubstitute(n, &x, &rhs, &widened);
+    BackSubstitute(n, x.data(), &rhs, &widened);
     ++back_substitutions_;
+    written += static_cast<int>(nodes_[n].eliminated.size());
     if (!nodes_[n].IsLeaf()) stack.insert(stack.end(), nodes_[n].child, nodes_[n].child + 2);
   }
-  return x;
+  return written;
 }
 
 std::vector<double> Treemap::Impl::Estimate(const std::vector<int>& variables) {
@@ -332,7 +343,7 @@ std::vector<double> Treemap::Impl::Estimate(const std::vector<int>& variables) {
     while (!stack.empty()) {
       const int n = stack.back();
       stack.pop_back();
-      BackSubstitute(n, &x, &rhs, &widened);
+      BackSubstitute(n, x.data(), &rhs, &widened);
       ++back_substitutions_;
       if (nodes_[n].IsLeaf()) continue;
       for (int c : nodes_[n].child) {

@@ -367,12 +367,16 @@ int Slam2DDriver::StepEstimate(int level) {
 }
 
 int Slam2DDriver::EstimateAll() {
-  const Eigen::VectorXd x = treemap_.Estimate();
   int count = 0;
-  for (Eigen::Index v = 0; v < x.size(); ++v) {
-    if (std::isnan(x[v])) continue;  // dropped: keep the last estimate seen
-    WriteEstimate(static_cast<int>(v), x[v]);
-    ++count;
+  if (!options_.fluid()) {  // in place: a dropped variable keeps the last estimate seen
+    count = treemap_.EstimateInto(estimate_);
+  } else {  // WriteEstimate notes each variable's movement from its last estimate
+    const Eigen::VectorXd x = treemap_.Estimate();
+    for (Eigen::Index v = 0; v < x.size(); ++v) {
+      if (std::isnan(x[v])) continue;  // dropped: keep the last estimate seen
+      WriteEstimate(static_cast<int>(v), x[v]);
+      ++count;
+    }
   }
   if (options_.rotate_joined_threshold > 0) std::fill(fresh_.begin(), fresh_.end(), counts_.steps);
   return count;

@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -164,6 +165,11 @@ class Treemap {
   // uses are NaN). Runs Update() first. Throws std::range_error if an eliminated block is rank deficient
   // (some variable is not determined, or not in double precision, §4).
   Eigen::VectorXd Estimate();
+  // The same estimate written into `x` (indexed by id, at least as large as Estimate()'s), in place: entries
+  // no leaf uses are left as they are. Returns how many were written. Throws std::invalid_argument when `x`
+  // is too small, and as Estimate(). A caller that keeps `x` does not allocate an array over every id ever
+  // used on each call: at the million loop's 13 M ids, faulting in that fresh array cost more than the walk.
+  int EstimateInto(std::span<double> x);
   // Only the given variables (values in the same order), back-substituting only the nodes on their
   // elimination nodes' root paths. Throws std::out_of_range for a variable no leaf uses.
   std::vector<double> Estimate(const std::vector<int>& variables);
