@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <ostream>
@@ -131,6 +132,21 @@ void ExpectMatchesReference(Treemap* t, const std::map<int, TreemapLeaf>& model,
     const int v = chosen[i];
     ASSERT_NEAR(values[i], dense.estimate[v], 1e-9 * (1.0 + std::abs(dense.estimate[v]))) << "variable " << v;
   }
+  // The same, in place: only the chosen entries change, though the paths pass through others.
+  std::vector<double> selective(static_cast<size_t>(x.size()), -7.0);
+  EXPECT_EQ(t->EstimateInto(chosen, selective), static_cast<int>(chosen.size()));
+  for (size_t v = 0; v < selective.size(); ++v) {
+    if (std::find(chosen.begin(), chosen.end(), static_cast<int>(v)) != chosen.end()) {
+      ASSERT_NEAR(selective[v], dense.estimate[v], 1e-9 * (1.0 + std::abs(dense.estimate[v]))) << v;
+    } else {
+      ASSERT_EQ(selective[v], -7.0) << "variable not asked for " << v;
+    }
+  }
+  if (x.size() > 0) {
+    std::vector<double> too_small(static_cast<size_t>(x.size()) - 1, -7.0);
+    EXPECT_THROW(t->EstimateInto(chosen, too_small), std::invalid_argument);
+    EXPECT_EQ(std::count(too_small.begin(), too_small.end(), -7.0), static_cast<long>(too_small.size()));
+  }
 
   // Bookkeeping against a brute-force recount.
   for (const auto& [v, c] : uses) {
@@ -225,6 +241,11 @@ TEST(TreemapBackend, RejectsBadInput) {
   t.AddLeaf(under);
   EXPECT_THROW(t.Estimate(), std::runtime_error);
   EXPECT_THROW(SolveDense({under}), std::runtime_error);
+  // In place, the failed back-substitution leaves the caller's array as it was.
+  std::vector<double> kept(2, -7.0);
+  EXPECT_THROW(t.EstimateInto({0}, kept), std::runtime_error);
+  EXPECT_THROW(t.EstimateInto({5}, kept), std::out_of_range);
+  EXPECT_EQ(kept, std::vector<double>(2, -7.0));
 }
 
 struct RandomCase {

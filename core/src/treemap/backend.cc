@@ -54,7 +54,6 @@ void Treemap::Impl::Reserve(int variables, int leaves) {
   total_.reserve(v);
   elim_node_.reserve(v);
   marginalizable_.reserve(v);
-  scratch_column_.reserve(v);
   leaf_node_.reserve(static_cast<size_t>(leaves));
 }
 

@@ -35,6 +35,11 @@ inline int PassedCount(const std::vector<std::pair<int, int>>& passed, int varia
   return it != passed.end() && it->first == variable ? it->second : 0;
 }
 
+// The column a (variable, column) list sorted by variable gives a variable it holds.
+inline int ColumnOf(const std::vector<std::pair<int, int>>& columns, int variable) {
+  return std::lower_bound(columns.begin(), columns.end(), std::make_pair(variable, 0))->second;
+}
+
 class Treemap::Impl {
  public:
   // owner: the Treemap handed to Options::sparsification (kept current by Treemap's copies and moves).
@@ -54,6 +59,7 @@ class Treemap::Impl {
   Eigen::VectorXd Estimate();
   int EstimateInto(std::span<double> x);
   std::vector<double> Estimate(const std::vector<int>& variables);
+  int EstimateInto(const std::vector<int>& variables, std::span<double> x);
   double MinimumCost();
 
   TreemapStats stats() const;
@@ -174,6 +180,7 @@ class Treemap::Impl {
   int ReplaceByLeaf(int node, TreemapLeaf leaf);
   void Enqueue(int node);
   void BackSubstitute(int node, double* x, std::vector<double>* rhs, std::vector<double>* widened) const;
+  void SolvePaths(const std::vector<int>& variables, double* x, std::vector<std::pair<int, double>>* undo);
   bool single() const { return options_.storage == TreemapOptions::Storage::kFloat; }
   void CountMemory(TreemapStats* stats) const;  // the byte fields (backend_memory.cc)
   void EnsureVariable(int variable);
@@ -183,16 +190,24 @@ class Treemap::Impl {
   std::vector<int> free_nodes_;
   int root_ = -1;
   int leaves_ = 0;
-  std::vector<int> leaf_node_;           // leaf id -> node index, -1 once removed
-  std::vector<int> total_;               // variable -> number of leaves using it
-  std::vector<int> elim_node_;           // variable -> node that eliminates it
-  std::vector<char> marginalizable_;     // variable -> may be dropped by a join
-  std::vector<char> mark_;               // per-node scratch, all zero between calls
-  std::deque<int> queue_;                // nodes to optimise, FIFO
-  std::vector<int> touched_;             // nodes whose lists were recomputed while recording_
-  Eigen::VectorXd scratch_;              // selective Estimate()'s back-substitution values
+  std::vector<int> leaf_node_;        // leaf id -> node index, -1 once removed
+  std::vector<int> total_;            // variable -> number of leaves using it
+  std::vector<int> elim_node_;        // variable -> node that eliminates it
+  std::vector<char> marginalizable_;  // variable -> may be dropped by a join
+  std::vector<char> mark_;            // per-node scratch, all zero between calls
+  std::deque<int> queue_;             // nodes to optimise, FIFO
+  std::vector<int> touched_;          // nodes whose lists were recomputed while recording_
+  Eigen::VectorXd scratch_;           // selective Estimate()'s back-substitution values
+  // Selective EstimateInto: the entries the paths overwrote with their old values, and the asked-for values.
+  std::vector<std::pair<int, double>> scratch_undo_;
+  std::vector<double> scratch_values_;
   std::vector<int> scratch_eliminated_;  // ComputeLists: eliminated variables only the second child passes
-  std::vector<int> scratch_column_;      // Factorize, JoinSubtree: column of each variable, -1 between calls
+  // Factorize, JoinSubtree: (variable, column) of the stack, sorted by variable; a child's passed columns.
+  // A stack holds a few hundred variables at most, so a binary search beats an array over every variable
+  // id ever used (13 M at the million loop's end).
+  std::vector<std::pair<int, int>> scratch_columns_;
+  std::vector<std::pair<int, int>> scratch_eliminated_columns_;
+  std::vector<int> scratch_child_column_;
   std::vector<int> scratch_order_;       // Update, RefreshLists: the dirty nodes, children first
   std::vector<int> scratch_stack_;       // DirtyPostOrder's walk
   std::vector<double> scratch_widened_;  // Factorize: a child's float-stored marginal as doubles

@@ -163,23 +163,22 @@ int Treemap::Impl::JoinSubtree(int node) {
   auto dropped = [&](int v) { return marginalizable_[v] && users_inside(v) == total_[v]; };
   std::stable_partition(order.begin(), order.end(), dropped);
   const int drop = static_cast<int>(std::count_if(order.begin(), order.end(), dropped));
-  // Columns by variable id in a persistent scratch (only `order`'s entries are set, and reset below): one
-  // the size of every variable per join cost 13 % of a late million-loop step in memset alone.
-  std::vector<int>& column = scratch_column_;
-  if (column.size() < total_.size()) column.resize(total_.size(), -1);
-  for (size_t j = 0; j < order.size(); ++j) column[order[j]] = static_cast<int>(j);
+  std::vector<std::pair<int, int>>& columns = scratch_columns_;
+  columns.clear();
+  for (size_t j = 0; j < order.size(); ++j) columns.emplace_back(order[j], static_cast<int>(j));
+  std::sort(columns.begin(), columns.end());
   Eigen::MatrixXd a = Eigen::MatrixXd::Zero(rows, static_cast<Eigen::Index>(order.size()));
   Eigen::VectorXd b(rows);
   Eigen::Index row = 0;
   for (int n : leaves) {
     const TreemapLeaf& leaf = LeafRows(n);
     for (size_t j = 0; j < leaf.variables.size(); ++j) {
-      a.block(row, column[leaf.variables[j]], leaf.a.rows(), 1) = leaf.a.col(static_cast<Eigen::Index>(j));
+      a.block(row, ColumnOf(columns, leaf.variables[j]), leaf.a.rows(), 1) =
+          leaf.a.col(static_cast<Eigen::Index>(j));
     }
     b.segment(row, leaf.b.size()) = leaf.b;
     row += leaf.a.rows();
   }
-  for (int v : order) column[v] = -1;
   TreemapLeaf joined = Marginalize(a, b, order, drop);
   for (const auto& [v, users] : inside) {
     if (dropped(v)) {

@@ -45,8 +45,10 @@ void Treemap::Impl::CountMemory(TreemapStats* s) const {
   // Scratch, as allocated: the passes' and the optimiser's (its queue, saved lists, touched nodes).
   bookkeeping += Capacity(mark_) + sizeof(int) * queue_.size() + Capacity(touched_) +
                  sizeof(double) * static_cast<std::size_t>(scratch_.size()) + Capacity(scratch_eliminated_) +
-                 Capacity(scratch_column_) + Capacity(scratch_order_) + Capacity(scratch_stack_) +
-                 Capacity(scratch_widened_) + Capacity(saved_) + Capacity(rebuilt_);
+                 Capacity(scratch_columns_) + Capacity(scratch_child_column_) +
+                 Capacity(scratch_eliminated_columns_) + Capacity(scratch_order_) + Capacity(scratch_stack_) +
+                 Capacity(scratch_widened_) + Capacity(saved_) + Capacity(rebuilt_) +
+                 Capacity(scratch_undo_) + Capacity(scratch_values_);
   for (const SavedLists& saved : saved_) bookkeeping += Capacity(saved.eliminated) + Capacity(saved.passed);
   s->leaf_bytes = leaf;
   s->conditional_bytes = conditional;

@@ -46,6 +46,9 @@ void Treemap::Optimize() { impl_->Optimize(); }
 void Treemap::Update() { impl_->Update(); }
 Eigen::VectorXd Treemap::Estimate() { return impl_->Estimate(); }
 int Treemap::EstimateInto(std::span<double> x) { return impl_->EstimateInto(x); }
+int Treemap::EstimateInto(const std::vector<int>& variables, std::span<double> x) {
+  return impl_->EstimateInto(variables, x);
+}
 std::vector<double> Treemap::Estimate(const std::vector<int>& variables) {
   return impl_->Estimate(variables);
 }

@@ -170,19 +170,30 @@ void Treemap::Impl::Factorize(int node) {
   const int ne = static_cast<int>(n.eliminated.size());
   const int np = static_cast<int>(n.passed.size());
   const int cols = ne + np;
-  // Column of each variable in the persistent scratch JoinSubtree also uses (-1 between calls): a std::map
-  // here cost a tree of allocations per QR.
-  std::vector<int>& column = scratch_column_;
-  if (column.size() < total_.size()) column.resize(total_.size(), -1);
-  for (int i = 0; i < ne; ++i) column[n.eliminated[i]] = i;
-  for (int i = 0; i < np; ++i) column[n.passed[i].first] = ne + i;
+  // (variable, column) sorted by variable: the passed list is sorted already, so sort the few eliminated
+  // ones and merge.
+  std::vector<std::pair<int, int>>& eliminated = scratch_eliminated_columns_;
+  eliminated.clear();
+  for (int i = 0; i < ne; ++i) eliminated.emplace_back(n.eliminated[i], i);
+  std::sort(eliminated.begin(), eliminated.end());
+  std::vector<std::pair<int, int>>& columns = scratch_columns_;
+  columns.resize(static_cast<size_t>(cols));
+  auto e = eliminated.cbegin();
+  for (int i = 0, k = 0; i < np || e != eliminated.cend(); ++k) {
+    if (i < np && (e == eliminated.cend() || n.passed[i].first < e->first)) {
+      columns[k] = {n.passed[i].first, ne + i};
+      ++i;
+    } else {
+      columns[k] = *e++;
+    }
+  }
 
   Eigen::MatrixXd stacked;
   if (n.IsLeaf()) {
     const TreemapLeaf& leaf = LeafRows(node);
     stacked.setZero(leaf.a.rows(), cols + 1);
     for (size_t j = 0; j < leaf.variables.size(); ++j) {
-      stacked.col(column[leaf.variables[j]]) = leaf.a.col(static_cast<Eigen::Index>(j));
+      stacked.col(ColumnOf(columns, leaf.variables[j])) = leaf.a.col(static_cast<Eigen::Index>(j));
     }
     stacked.col(cols) = leaf.b;
   } else {
@@ -194,15 +205,21 @@ void Treemap::Impl::Factorize(int node) {
       const PackedUpper& m = c->marginal;
       const int cp = static_cast<int>(c->passed.size());  // m.cols == cp + 1
       const double* packed = m.Unpack(single(), &scratch_widened_);
+      // The child's passed list is sorted too: one forward walk finds its columns.
+      std::vector<int>& child_column = scratch_child_column_;
+      child_column.resize(static_cast<size_t>(cp));
+      auto from = columns.cbegin();
+      for (int j = 0; j < cp; ++j) {
+        from = std::lower_bound(from, columns.cend(), std::make_pair(c->passed[j].first, 0));
+        child_column[j] = from->second;
+      }
       for (int i = 0; i < m.rows; ++i, ++row) {
         const double* r = packed + m.Offset(i) - i;
-        for (int j = i; j < cp; ++j) stacked(row, column[c->passed[j].first]) = r[j];
+        for (int j = i; j < cp; ++j) stacked(row, child_column[j]) = r[j];
         stacked(row, cols) = r[cp];
       }
     }
   }
-  for (int v : n.eliminated) column[v] = -1;
-  for (const auto& [v, count] : n.passed) column[v] = -1;
   SortRowsWhenWeightsSpread(cols, &stacked);
   const Eigen::Index kept = std::min<Eigen::Index>(stacked.rows(), cols + 1);
   const Eigen::Index cond_rows = std::min<Eigen::Index>(ne, kept);
@@ -314,7 +331,11 @@ int Treemap::Impl::EstimateInto(std::span<double> x) {
   return written;
 }
 
-std::vector<double> Treemap::Impl::Estimate(const std::vector<int>& variables) {
+// Back-substitutes the nodes on the root paths of the variables' elimination nodes, top-down, into x
+// (indexed by id). Every eliminated variable of those nodes is written; with `undo`, each entry's value
+// before the call is saved first, so that the caller can put back the ones it did not ask for.
+void Treemap::Impl::SolvePaths(const std::vector<int>& variables, double* x,
+                               std::vector<std::pair<int, double>>* undo) {
   for (int v : variables) {
     if (UseCount(v) == 0) throw std::out_of_range("treemap: no leaf uses variable " + std::to_string(v));
   }
@@ -327,15 +348,8 @@ std::vector<double> Treemap::Impl::Estimate(const std::vector<int>& variables) {
       marked.push_back(p);
     }
   }
-  // A persistent scratch vector, not one of every variable's size per call: a selective estimate must
-  // cost what its paths cost, not O(variables ever allocated). Entries are written top-down before they
-  // are read (a marked node's passed variables are eliminated at its marked ancestors).
-  // It grows by doubling: resized to the exact count it was a fresh allocation, page faults included, on
-  // every step that adds a variable (8 % of a late million-loop step).
-  if (const auto needed = static_cast<Eigen::Index>(total_.size()); scratch_.size() < needed) {
-    scratch_.resize(std::max(needed, 2 * scratch_.size()));
-  }
-  Eigen::VectorXd& x = scratch_;
+  // Entries are written top-down before they are read (a marked node's passed variables are eliminated at
+  // its marked ancestors).
   std::vector<int> stack;
   std::vector<double> rhs, widened;
   if (!variables.empty()) stack.push_back(root_);
@@ -343,7 +357,10 @@ std::vector<double> Treemap::Impl::Estimate(const std::vector<int>& variables) {
     while (!stack.empty()) {
       const int n = stack.back();
       stack.pop_back();
-      BackSubstitute(n, x.data(), &rhs, &widened);
+      if (undo != nullptr) {
+        for (int v : nodes_[n].eliminated) undo->emplace_back(v, x[v]);
+      }
+      BackSubstitute(n, x, &rhs, &widened);
       ++back_substitutions_;
       if (nodes_[n].IsLeaf()) continue;
       for (int c : nodes_[n].child) {
@@ -355,10 +372,43 @@ std::vector<double> Treemap::Impl::Estimate(const std::vector<int>& variables) {
     throw;
   }
   for (int p : marked) mark_[p] = 0;
+}
+
+std::vector<double> Treemap::Impl::Estimate(const std::vector<int>& variables) {
+  // A persistent scratch vector, not one of every variable's size per call: a selective estimate must
+  // cost what its paths cost, not O(variables ever allocated). It grows by doubling: resized to the exact
+  // count it was a fresh allocation, page faults included, on every step that adds a variable. A caller
+  // that keeps its own array avoids it altogether (EstimateInto below).
+  if (const auto needed = static_cast<Eigen::Index>(total_.size()); scratch_.size() < needed) {
+    scratch_.resize(std::max(needed, 2 * scratch_.size()));
+  }
+  SolvePaths(variables, scratch_.data(), nullptr);
   std::vector<double> result;
   result.reserve(variables.size());
-  for (int v : variables) result.push_back(x[v]);
+  for (int v : variables) result.push_back(scratch_[v]);
   return result;
+}
+
+int Treemap::Impl::EstimateInto(const std::vector<int>& variables, std::span<double> x) {
+  if (x.size() < total_.size()) {
+    throw std::invalid_argument("treemap: EstimateInto needs room for " + std::to_string(total_.size()) +
+                                " variables, got " + std::to_string(x.size()));
+  }
+  std::vector<std::pair<int, double>>& undo = scratch_undo_;
+  undo.clear();
+  try {
+    SolvePaths(variables, x.data(), &undo);
+  } catch (...) {
+    for (auto it = undo.rbegin(); it != undo.rend(); ++it) x[it->first] = it->second;
+    throw;
+  }
+  // Keep the asked-for values, put every other entry the paths wrote back as it was.
+  std::vector<double>& values = scratch_values_;
+  values.clear();
+  for (int v : variables) values.push_back(x[v]);
+  for (auto it = undo.rbegin(); it != undo.rend(); ++it) x[it->first] = it->second;
+  for (std::size_t i = 0; i < variables.size(); ++i) x[variables[i]] = values[i];
+  return static_cast<int>(variables.size());
 }
 
 double Treemap::Impl::MinimumCost() {

@@ -337,9 +337,17 @@ int Slam2DDriver::EstimateVariables(std::vector<int> variables) {
   std::sort(variables.begin(), variables.end());
   variables.erase(std::unique(variables.begin(), variables.end()), variables.end());
   std::erase_if(variables, [&](int v) { return treemap_.UseCount(v) == 0; });
+  const int count = WriteEstimates(variables);
+  MarkFresh(variables);
+  return count;
+}
+
+int Slam2DDriver::WriteEstimates(const std::vector<int>& variables) {
+  // In place unless the fluid policy notes each variable's movement: the tree then needs no scratch array
+  // over every variable id ever used (at the million loop's end, 13 M ids).
+  if (!options_.fluid()) return treemap_.EstimateInto(variables, estimate_);
   const std::vector<double> values = treemap_.Estimate(variables);
   for (size_t i = 0; i < variables.size(); ++i) WriteEstimate(variables[i], values[i]);
-  MarkFresh(variables);
   return static_cast<int>(values.size());
 }
 
@@ -358,10 +366,9 @@ int Slam2DDriver::StepEstimate(int level) {
     merged.reserve(level_vars.size() + vars.size());
     std::set_union(level_vars.begin(), level_vars.end(), vars.begin(), vars.end(),
                    std::back_inserter(merged));
-    const std::vector<double> values = treemap_.Estimate(merged);
-    for (size_t i = 0; i < merged.size(); ++i) WriteEstimate(merged[i], values[i]);
+    const int count = WriteEstimates(merged);
     MarkFresh(merged);
-    return static_cast<int>(merged.size());
+    return count;
   }
   return EstimateVariables(std::move(vars));
 }

@@ -173,6 +173,11 @@ class Treemap {
   // Only the given variables (values in the same order), back-substituting only the nodes on their
   // elimination nodes' root paths. Throws std::out_of_range for a variable no leaf uses.
   std::vector<double> Estimate(const std::vector<int>& variables);
+  // The same values written into `x` at their ids (at least as large as Estimate()'s), every other entry
+  // left as it was; returns how many were written. The back-substitution uses `x` for the values along the
+  // paths and puts back the ones not asked for, so the tree keeps no array over every id ever used for it.
+  // Throws as Estimate(variables), and std::invalid_argument when `x` is too small; `x` is then unchanged.
+  int EstimateInto(const std::vector<int>& variables, std::span<double> x);
   // ||A x - b||^2 at the optimum, from the residual rows the root keeps. Runs Update() first.
   double MinimumCost();
 

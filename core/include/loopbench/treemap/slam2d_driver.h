@@ -231,6 +231,7 @@ class Slam2DDriver {
   int StepEstimate(int level);
   const std::vector<int>& LiveLevelVariables(int level);  // sorted, dropped ones pruned
   int EstimateVariables(std::vector<int> variables);
+  int WriteEstimates(const std::vector<int>& variables);  // sorted, used ids: their estimates into estimate_
   std::vector<int> LandmarksOf(int leaf_id) const;
   void OnSparsificationCandidates(const std::vector<int>& candidates);
   void ForgetJoinedLeaves();
