@@ -98,7 +98,7 @@ TEST(Building, NoObservationThroughAWall) {
   ASSERT_FALSE(w.plan.walls.empty());
   for (const Observation& ob : w.problem.observations) {
     const Vector2 from = w.true_poses[ob.pose].translation(), to = w.true_landmarks[ob.point];
-    for (const BuildingSegment& wall : w.plan.walls) {
+    for (const Segment& wall : w.plan.walls) {
       ASSERT_FALSE(SegmentsMeet(from, to, wall.a, wall.b))
           << "pose " << ob.pose << " sees landmark " << ob.point << " through the wall ("
           << wall.a.transpose() << ") - (" << wall.b.transpose() << ")";

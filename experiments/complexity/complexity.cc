@@ -9,6 +9,7 @@
 #include <tuple>
 
 #include "loopbench/experiments/run_support.h"
+#include "loopbench/model/invalid.h"
 #include "loopbench/report/json_fields.h"
 #include "loopbench/report/provenance.h"
 #include "summary.h"
@@ -129,26 +130,25 @@ Options Options::Quick() {
 }
 
 bool Options::IsValid(std::string* error) const {
-  auto fail = [error](const std::string& why) {
-    if (error) *error = why;
-    return false;
-  };
-  if (worlds.empty()) return fail("no world to run");
+  if (worlds.empty()) return Invalid(error, "no world to run");
   for (const std::string& w : worlds) {
     try {
       ParseWorldSpec(w, 0);
     } catch (const std::invalid_argument& e) {
-      return fail(e.what());
+      return Invalid(error, e.what());
     }
   }
-  if (out_dir.empty()) return fail("out_dir must be given");
-  if (ekf.max_landmarks < 1 || !(ekf.max_seconds > 0)) return fail("EKF budget must be positive");
-  if (cekf.max_landmarks < 1 || !(cekf.max_seconds > 0)) return fail("CEKF budget must be positive");
-  if (cekf.max_area_landmarks < 0 || cekf.keep_recent_steps < 0) return fail("CEKF area rule must be >= 0");
-  if (!(ceres_max_seconds > 0) || ceres_max_iterations < 1) return fail("Ceres budget must be positive");
-  if (!(treemap.sparsification_distance >= 0)) return fail("sparsification_distance must be >= 0");
+  if (out_dir.empty()) return Invalid(error, "out_dir must be given");
+  if (ekf.max_landmarks < 1 || !(ekf.max_seconds > 0)) return Invalid(error, "EKF budget must be positive");
+  if (cekf.max_landmarks < 1 || !(cekf.max_seconds > 0))
+    return Invalid(error, "CEKF budget must be positive");
+  if (cekf.max_area_landmarks < 0 || cekf.keep_recent_steps < 0)
+    return Invalid(error, "CEKF area rule must be >= 0");
+  if (!(ceres_max_seconds > 0) || ceres_max_iterations < 1)
+    return Invalid(error, "Ceres budget must be positive");
+  if (!(treemap.sparsification_distance >= 0)) return Invalid(error, "sparsification_distance must be >= 0");
   if (quality.max_landmarks < 0 || quality.max_iterations < 1 || quality.profile_iterations < 1)
-    return fail("quality budget must be positive");
+    return Invalid(error, "quality budget must be positive");
   return true;
 }
 

@@ -19,6 +19,7 @@
 #include "loopbench/io/format.h"
 #include "loopbench/model/chi2.h"
 #include "loopbench/model/input_error.h"
+#include "loopbench/model/invalid.h"
 #include "loopbench/model/quality.h"
 #include "loopbench/plots/frames.h"
 #include "loopbench/relax/gauss_seidel.h"
@@ -238,31 +239,29 @@ bool HasPart(const Options& o, const std::string& part) {
 }  // namespace
 
 bool Options::IsValid(std::string* error) const {
-  auto fail = [error](const char* why) {
-    if (error) *error = why;
-    return false;
-  };
-  if (poses < 2 || poses > 10000000) return fail("poses must be in [2, 10^7]");
+  if (poses < 2 || poses > 10000000) return Invalid(error, "poses must be in [2, 10^7]");
   for (double sigma : rotation_noise) {
-    if (!(sigma >= 0.0)) return fail("rotation noise must be non-negative");
+    if (!(sigma >= 0.0)) return Invalid(error, "rotation noise must be non-negative");
   }
   if (scale_poses != 0 && (scale_poses < 2 || scale_poses > 10000000))
-    return fail("scale_poses must be 0 or in [2, 10^7]");
-  if (scale_iterations < 1) return fail("scale_iterations must be positive");
-  if (!(seconds_per_engine > 0)) return fail("seconds_per_engine must be positive");
-  if (poor_sgd_iterations < 0 || ceres_max_iterations < 1) return fail("iteration counts must be positive");
-  if (out_dir.empty()) return fail("out_dir must be given");
-  if (frames_every < 1) return fail("frames_every must be at least 1");
+    return Invalid(error, "scale_poses must be 0 or in [2, 10^7]");
+  if (scale_iterations < 1) return Invalid(error, "scale_iterations must be positive");
+  if (!(seconds_per_engine > 0)) return Invalid(error, "seconds_per_engine must be positive");
+  if (poor_sgd_iterations < 0 || ceres_max_iterations < 1)
+    return Invalid(error, "iteration counts must be positive");
+  if (out_dir.empty()) return Invalid(error, "out_dir must be given");
+  if (frames_every < 1) return Invalid(error, "frames_every must be at least 1");
   if (!(state_space_seconds > 0) || state_space_max_iterations < 1 || state_space_scaling_iterations < 1)
-    return fail("state-space budgets must be positive");
+    return Invalid(error, "state-space budgets must be positive");
   for (int n : state_space_sizes)
-    if (n < 2 || n > 10000000) return fail("state-space sizes must be in [2, 10^7]");
-  if (!generated && tag.empty()) return fail("a run without the generated world needs a tag");
-  if (parts.empty()) return fail("parts must name at least one of compare, poor, scale");
+    if (n < 2 || n > 10000000) return Invalid(error, "state-space sizes must be in [2, 10^7]");
+  if (!generated && tag.empty()) return Invalid(error, "a run without the generated world needs a tag");
+  if (parts.empty()) return Invalid(error, "parts must name at least one of compare, poor, scale");
   for (const std::string& part : parts)
-    if (part != "compare" && part != "poor" && part != "scale") return fail("parts are compare, poor, scale");
+    if (part != "compare" && part != "poor" && part != "scale")
+      return Invalid(error, "parts are compare, poor, scale");
   if (parts == std::vector<std::string>{"scale"} && scale_poses == 0)
-    return fail("--parts scale needs --scale-poses");
+    return Invalid(error, "--parts scale needs --scale-poses");
   return true;
 }
 

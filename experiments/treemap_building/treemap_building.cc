@@ -13,6 +13,7 @@
 #include "loopbench/io/format.h"
 #include "loopbench/model/chi2.h"
 #include "loopbench/model/input_error.h"
+#include "loopbench/model/invalid.h"
 #include "loopbench/report/json_fields.h"
 #include "loopbench/report/provenance.h"
 #include "loopbench/sim/building.h"
@@ -44,8 +45,8 @@ Input LoadInput(const Options& o) {
     in.world_stats = world.stats.ToJson();
     in.world_stats["options"] = b.ToJson();
     in.plan.emplace();
-    for (const BuildingSegment& s : world.plan.walls) in.plan->walls.push_back({s.a, s.b});
-    for (const BuildingSegment& s : world.plan.doors) in.plan->doors.push_back({s.a, s.b});
+    in.plan->walls = world.plan.walls;
+    in.plan->doors = world.plan.doors;
     return in;
   }
   in.name = std::filesystem::path(o.in).stem().string();
@@ -91,39 +92,35 @@ json CostModelJson() {
 }  // namespace
 
 bool Options::IsValid(std::string* error) const {
-  auto fail = [error](const char* why) {
-    if (error) *error = why;
-    return false;
-  };
-  if (!truth.empty() && in.empty()) return fail("--truth needs --in");
-  if (!plan.empty() && in.empty()) return fail("--plan needs --in");
-  if (!plan.empty() && frames_dir.empty()) return fail("--plan needs --frames");
-  if (frames_every < 1) return fail("frames_every must be >= 1");
+  if (!truth.empty() && in.empty()) return Invalid(error, "--truth needs --in");
+  if (!plan.empty() && in.empty()) return Invalid(error, "--plan needs --in");
+  if (!plan.empty() && frames_dir.empty()) return Invalid(error, "--plan needs --frames");
+  if (frames_every < 1) return Invalid(error, "frames_every must be >= 1");
   if (frame_width < 16 || frame_height < 16 || frame_width > 16384 || frame_height > 16384 ||
       frame_width % 2 != 0 || frame_height % 2 != 0)
-    return fail("frame width and height must be even and in 16..16384");
-  if (window < 0) return fail("window must be >= 0");
-  if (!(sparsification_distance >= 0)) return fail("sparsification_distance must be >= 0");
-  if (!(join_factor >= 0)) return fail("join_factor must be >= 0");
+    return Invalid(error, "frame width and height must be even and in 16..16384");
+  if (window < 0) return Invalid(error, "window must be >= 0");
+  if (!(sparsification_distance >= 0)) return Invalid(error, "sparsification_distance must be >= 0");
+  if (!(join_factor >= 0)) return Invalid(error, "join_factor must be >= 0");
   if (!(rotate_joined >= 0) || !std::isfinite(rotate_joined))
-    return fail("rotate_joined must be finite and >= 0");
-  if (!(first_pose_variance > 0)) return fail("first_pose_variance must be > 0");
-  if (repetitions < 0) return fail("repetitions must be >= 0");
-  if (exact_relinearizations < 0) return fail("exact_relinearizations must be >= 0");
-  if (series_every < 1) return fail("series_every must be >= 1");
-  if (loop_gap < 1) return fail("loop_gap must be >= 1");
+    return Invalid(error, "rotate_joined must be finite and >= 0");
+  if (!(first_pose_variance > 0)) return Invalid(error, "first_pose_variance must be > 0");
+  if (repetitions < 0) return Invalid(error, "repetitions must be >= 0");
+  if (exact_relinearizations < 0) return Invalid(error, "exact_relinearizations must be >= 0");
+  if (series_every < 1) return Invalid(error, "series_every must be >= 1");
+  if (loop_gap < 1) return Invalid(error, "loop_gap must be >= 1");
   BuildingOptions building;  // the generator owns the range of laps
   building.laps = laps;
   if (!building.IsValid(error)) return false;
-  if (laps > 1 && !in.empty()) return fail("--laps is for the generated building, not --in");
+  if (laps > 1 && !in.empty()) return Invalid(error, "--laps is for the generated building, not --in");
   if (corridors_first && !in.empty())
-    return fail("--corridors-first is for the generated building, not --in");
-  if (out_dir.empty()) return fail("out_dir must be given");
-  if (variants.empty()) return fail("no variant to run");
+    return Invalid(error, "--corridors-first is for the generated building, not --in");
+  if (out_dir.empty()) return Invalid(error, "out_dir must be given");
+  if (variants.empty()) return Invalid(error, "no variant to run");
   for (const std::string& name : variants) {
     if (std::none_of(std::begin(kVariants), std::end(kVariants),
                      [&](const VariantSpec& v) { return name == v.name; }))
-      return fail("unknown variant (exact, default, sparsified)");
+      return Invalid(error, "unknown variant (exact, default, sparsified)");
   }
   return true;
 }

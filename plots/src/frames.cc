@@ -8,6 +8,7 @@
 #include <system_error>
 
 #include "loopbench/model/input_error.h"
+#include "loopbench/model/invalid.h"
 #include "loopbench/plots/png.h"
 
 namespace loopbench {
@@ -24,15 +25,12 @@ std::string Number(double value) {
 }  // namespace
 
 bool FrameOptions::IsValid(std::string* error) const {
-  auto fail = [error](const char* why) {
-    if (error) *error = why;
-    return false;
-  };
-  if (dir.empty()) return fail("the frames directory must be given");
-  if (every < 1) return fail("every must be at least 1");
+  if (dir.empty()) return Invalid(error, "the frames directory must be given");
+  if (every < 1) return Invalid(error, "every must be at least 1");
   if (width < 16 || height < 16 || width > 16384 || height > 16384)
-    return fail("frame width and height must be in 16..16384");
-  if (width % 2 != 0 || height % 2 != 0) return fail("frame width and height must be even (yuv420p)");
+    return Invalid(error, "frame width and height must be in 16..16384");
+  if (width % 2 != 0 || height % 2 != 0)
+    return Invalid(error, "frame width and height must be even (yuv420p)");
   return true;
 }
 

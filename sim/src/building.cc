@@ -13,7 +13,9 @@
 #include <utility>
 
 #include "loopbench/geometry/angles.h"
+#include "loopbench/model/invalid.h"
 #include "loopbench/model/problem2d_builder.h"
+#include "loopbench/report/json_fields.h"
 #include "loopbench/sim/random.h"
 #include "sim_common.h"
 
@@ -83,51 +85,39 @@ std::vector<Vector2> PlaceMarkers(const BuildingPlan& plan, const BuildingOption
 }  // namespace
 
 bool BuildingOptions::IsValid(std::string* error) const {
-  auto fail = [error](const char* why) {
-    if (error) *error = why;
-    return false;
-  };
   auto positive = [](double v) { return std::isfinite(v) && v > 0; };
-  if (!(positive(step_length) && step_length <= 1.0)) return fail("step_length must be in (0, 1] m");
+  if (!(positive(step_length) && step_length <= 1.0))
+    return Invalid(error, "step_length must be in (0, 1] m");
   if (!(room_penetration >= 0 && room_loop_side > 0 && room_penetration + room_loop_side <= 4.5))
-    return fail("room_penetration + room_loop_side must fit in a room (<= 4.5 m), side > 0");
-  if (!(room_loop_side <= 2.5)) return fail("room_loop_side must be at most 2.5 m");
-  if (!(corner_radius >= 0 && corner_radius <= 1.0)) return fail("corner_radius must be in [0, 1] m");
-  if (!(laps >= 1 && laps <= 20)) return fail("laps must be in [1, 20]");
+    return Invalid(error, "room_penetration + room_loop_side must fit in a room (<= 4.5 m), side > 0");
+  if (!(room_loop_side <= 2.5)) return Invalid(error, "room_loop_side must be at most 2.5 m");
+  if (!(corner_radius >= 0 && corner_radius <= 1.0))
+    return Invalid(error, "corner_radius must be in [0, 1] m");
+  if (!(laps >= 1 && laps <= 20)) return Invalid(error, "laps must be in [1, 20]");
   if (!(landmark_spacing >= 0.3 && landmark_spacing <= 10))
-    return fail("landmark_spacing must be in [0.3, 10] m");
+    return Invalid(error, "landmark_spacing must be in [0.3, 10] m");
   if (!(landmark_jitter >= 0 && landmark_jitter <= landmark_spacing / 2))
-    return fail("landmark_jitter must be in [0, landmark_spacing / 2]");
-  if (!(landmark_margin >= 0 && landmark_margin < 0.9)) return fail("landmark_margin must be in [0, 0.9) m");
-  if (min_observations < 1) return fail("min_observations must be at least 1");
-  if (!(positive(sensor_range) && sensor_range <= 50)) return fail("sensor_range must be in (0, 50] m");
+    return Invalid(error, "landmark_jitter must be in [0, landmark_spacing / 2]");
+  if (!(landmark_margin >= 0 && landmark_margin < 0.9))
+    return Invalid(error, "landmark_margin must be in [0, 0.9) m");
+  if (min_observations < 1) return Invalid(error, "min_observations must be at least 1");
+  if (!(positive(sensor_range) && sensor_range <= 50))
+    return Invalid(error, "sensor_range must be in (0, 50] m");
   if (!(sensor_fov_degrees > 0 && sensor_fov_degrees <= 360))
-    return fail("sensor_fov_degrees must be in (0, 360]");
-  if (!(positive(sigma_along) && positive(sigma_across))) return fail("observation sigmas must be positive");
+    return Invalid(error, "sensor_fov_degrees must be in (0, 360]");
+  if (!(positive(sigma_along) && positive(sigma_across)))
+    return Invalid(error, "observation sigmas must be positive");
   if (!(positive(odometry_sigma) && positive(robot_radius)))
-    return fail("odometry sigma and radius must be positive");
+    return Invalid(error, "odometry sigma and radius must be positive");
   return true;
 }
 
-nlohmann::json BuildingOptions::ToJson() const {
-  return {{"seed", seed},
-          {"step_length", step_length},
-          {"corridors_first", corridors_first},
-          {"room_penetration", room_penetration},
-          {"room_loop_side", room_loop_side},
-          {"corner_radius", corner_radius},
-          {"laps", laps},
-          {"landmark_spacing", landmark_spacing},
-          {"landmark_jitter", landmark_jitter},
-          {"landmark_margin", landmark_margin},
-          {"min_observations", min_observations},
-          {"sensor_range", sensor_range},
-          {"sensor_fov_degrees", sensor_fov_degrees},
-          {"sigma_along", sigma_along},
-          {"sigma_across", sigma_across},
-          {"odometry_sigma", odometry_sigma},
-          {"robot_radius", robot_radius}};
-}
+LOOPBENCH_JSON_FIELDS(BuildingOptions, seed, step_length, corridors_first, room_penetration, room_loop_side,
+                      corner_radius, laps, landmark_spacing, landmark_jitter, landmark_margin,
+                      min_observations, sensor_range, sensor_fov_degrees, sigma_along, sigma_across,
+                      odometry_sigma, robot_radius)
+
+nlohmann::json BuildingOptions::ToJson() const { return *this; }
 
 nlohmann::json BuildingStats::ToJson() const {
   return {{"n", landmarks},

@@ -20,47 +20,6 @@ constexpr double kCorridor = 2.0;                 // corridor width
 constexpr double kDoor = 1.0;                     // door gap width
 constexpr double kCross1 = 22.0, kCross2 = 38.0;  // cross-corridor centre lines
 
-using sim_internal::Interval;
-// Axis-aligned lines keyed by their fixed coordinate in millimetres (so 6 + 6.6 * 5 and 39 meet).
-using Lines = std::map<long long, std::vector<Interval>>;
-
-long long Key(double v) { return std::llround(v * 1000.0); }
-
-struct PlanBuilder {
-  Lines horizontal, vertical;  // y -> x intervals, x -> y intervals
-  Lines horizontal_doors, vertical_doors;
-
-  void AddRect(const BuildingRect& r) {
-    horizontal[Key(r.min.y())].push_back({r.min.x(), r.max.x()});
-    horizontal[Key(r.max.y())].push_back({r.min.x(), r.max.x()});
-    vertical[Key(r.min.x())].push_back({r.min.y(), r.max.y()});
-    vertical[Key(r.max.x())].push_back({r.min.y(), r.max.y()});
-  }
-  void AddDoor(const Vector2& centre, const Vector2& inward) {
-    if (inward.y() != 0) {  // the wall is horizontal
-      horizontal_doors[Key(centre.y())].push_back({centre.x() - kDoor / 2, centre.x() + kDoor / 2});
-    } else {
-      vertical_doors[Key(centre.x())].push_back({centre.y() - kDoor / 2, centre.y() + kDoor / 2});
-    }
-  }
-};
-
-void Emit(const Lines& lines, const Lines& doors, bool horizontal, BuildingPlan& plan) {
-  for (const auto& [key, intervals] : lines) {
-    const double c = static_cast<double>(key) / 1000.0;
-    std::vector<Interval> gaps;
-    if (const auto it = doors.find(key); it != doors.end()) gaps = sim_internal::MergeIntervals(it->second);
-    auto segment = [&](const Interval& i) {
-      return horizontal ? BuildingSegment{Vector2(i.first, c), Vector2(i.second, c)}
-                        : BuildingSegment{Vector2(c, i.first), Vector2(c, i.second)};
-    };
-    for (const Interval& i : sim_internal::SubtractIntervals(sim_internal::MergeIntervals(intervals), gaps)) {
-      plan.walls.push_back(segment(i));
-    }
-    for (const Interval& g : gaps) plan.doors.push_back(segment(g));
-  }
-}
-
 BuildingRect Rect(double x0, double y0, double x1, double y1) { return {Vector2(x0, y0), Vector2(x1, y1)}; }
 
 }  // namespace
@@ -94,10 +53,11 @@ BuildingPlan MakeBuildingPlan() {
   room(Rect(c1e, 12, c1e + 6, 18), Vector2(c1e, 15), Vector2(1, 0));
   room(Rect(c2e, 20, c2e + 6, 26), Vector2(c2e, 23), Vector2(1, 0));
 
-  PlanBuilder b;
+  sim_internal::WallLines b;
+  auto add_rect = [&b](const BuildingRect& r) { b.AddRect(r.min.x(), r.min.y(), r.max.x(), r.max.y()); };
   for (const BuildingRoom& r : plan.rooms) {
-    b.AddRect(r.bounds);
-    b.AddDoor(r.door, r.inward);
+    add_rect(r.bounds);
+    b.AddGap(r.door, r.inward, kDoor);
     plan.floors.push_back(r.bounds);
   }
   // Closed corner squares and inner blocks.
@@ -106,7 +66,7 @@ BuildingPlan MakeBuildingPlan() {
        {Rect(0, 0, kBand, kBand), Rect(xe, 0, kWidth, kBand), Rect(0, ye, kBand, kHeight),
         Rect(xe, ye, kWidth, kHeight), Rect(lo, lo, c1w, hi), Rect(c1e, lo, c2w, hi),
         Rect(c2e, lo, kWidth - lo, hi)}) {
-    b.AddRect(r);
+    add_rect(r);
   }
   // Corridor floors, not overlapping.
   for (const BuildingRect& r :
@@ -114,8 +74,7 @@ BuildingPlan MakeBuildingPlan() {
         Rect(kWidth - lo, lo, xe, hi), Rect(c1w, lo, c1e, hi), Rect(c2w, lo, c2e, hi)}) {
     plan.floors.push_back(r);
   }
-  Emit(b.horizontal, b.horizontal_doors, true, plan);
-  Emit(b.vertical, b.vertical_doors, false, plan);
+  b.Emit(&plan.walls, &plan.doors);
 
   // The tour: the ring (west from the bottom of the left cross corridor), up the left cross corridor, east
   // along the top middle, down the right cross corridor, west back to the start.
@@ -128,16 +87,16 @@ BuildingPlan MakeBuildingPlan() {
 }
 
 bool Occluded(const BuildingPlan& plan, const Vector2& p, const Vector2& q) {
-  for (const BuildingSegment& w : plan.walls) {
+  for (const Segment& w : plan.walls) {
     if (sim_internal::SegmentsIntersect(p, q, w.a, w.b)) return true;
   }
   return false;
 }
 
 nlohmann::json FloorPlanJson(const BuildingPlan& plan) {
-  auto list = [](const std::vector<BuildingSegment>& segments) {
+  auto list = [](const std::vector<Segment>& segments) {
     nlohmann::json out = nlohmann::json::array();
-    for (const BuildingSegment& s : segments) out.push_back({s.a.x(), s.a.y(), s.b.x(), s.b.y()});
+    for (const Segment& s : segments) out.push_back({s.a.x(), s.a.y(), s.b.x(), s.b.y()});
     return out;
   };
   return {{"walls", list(plan.walls)}, {"doors", list(plan.doors)}};

@@ -9,7 +9,9 @@
 #include <utility>
 
 #include "loopbench/geometry/angles.h"
+#include "loopbench/model/invalid.h"
 #include "loopbench/model/validate.h"
+#include "loopbench/report/json_fields.h"
 #include "loopbench/sim/random.h"
 
 // Calibration (the defaults in manhattan.h). The walk constants are counts on M3500's true path (rebuilt by
@@ -70,53 +72,41 @@ struct Closure {
 }  // namespace
 
 bool ManhattanOptions::IsValid(std::string* error) const {
-  auto fail = [error](const char* why) {
-    if (error) *error = why;
-    return false;
-  };
   auto finite = [](double v) { return std::isfinite(v); };
-  if (poses < 2) return fail("poses must be at least 2");
-  if (poses > 100000000) return fail("poses must be at most 100000000");
-  if (!(grid_step > 0 && finite(grid_step))) return fail("grid_step must be positive");
-  if (block < 1 || block > 1000) return fail("block must be in [1, 1000]");
+  if (poses < 2) return Invalid(error, "poses must be at least 2");
+  if (poses > 100000000) return Invalid(error, "poses must be at most 100000000");
+  if (!(grid_step > 0 && finite(grid_step))) return Invalid(error, "grid_step must be positive");
+  if (block < 1 || block > 1000) return Invalid(error, "block must be in [1, 1000]");
   if (!(straight_probability >= 0 && left_probability >= 0 && right_probability >= 0 &&
         straight_probability + left_probability + right_probability <= 1 + 1e-12)) {
-    return fail("straight/left/right probabilities must be non-negative and sum to at most 1");
+    return Invalid(error, "straight/left/right probabilities must be non-negative and sum to at most 1");
   }
-  if (closure_min_separation < 1) return fail("closure_min_separation must be at least 1");
+  if (closure_min_separation < 1) return Invalid(error, "closure_min_separation must be at least 1");
   if (!(max_closure_distance >= 0 && max_closure_distance <= 20 * grid_step))
-    return fail("max_closure_distance must be in [0, 20 grid steps]");
-  if (!(closure_attempts >= 0 && closure_attempts <= 50)) return fail("closure_attempts must be in [0, 50]");
+    return Invalid(error, "max_closure_distance must be in [0, 20 grid steps]");
+  if (!(closure_attempts >= 0 && closure_attempts <= 50))
+    return Invalid(error, "closure_attempts must be in [0, 50]");
   if (!(closure_miss_weight >= 0 && finite(closure_miss_weight)))
-    return fail("closure_miss_weight must be non-negative");
+    return Invalid(error, "closure_miss_weight must be non-negative");
   if (!(closure_falloff_distance > 0 && finite(closure_falloff_distance) && closure_falloff_power > 0 &&
         finite(closure_falloff_power))) {
-    return fail("closure falloff distance and power must be positive");
+    return Invalid(error, "closure falloff distance and power must be positive");
   }
-  if (!(noise_sigma > 0 && finite(noise_sigma))) return fail("noise_sigma must be positive");
+  if (!(noise_sigma > 0 && finite(noise_sigma))) return Invalid(error, "noise_sigma must be positive");
   if (!(extra_rotation_sigma >= 0 && finite(extra_rotation_sigma)))
-    return fail("extra_rotation_sigma must be non-negative");
+    return Invalid(error, "extra_rotation_sigma must be non-negative");
   return true;
 }
 
+LOOPBENCH_JSON_FIELDS(ManhattanOptions, poses, seed, grid_step, block, straight_probability, left_probability,
+                      right_probability, closure_min_separation, max_closure_distance, closure_attempts,
+                      closure_miss_weight, closure_falloff_distance, closure_falloff_power, newer_first,
+                      noise_sigma, extra_rotation_sigma)
+
 nlohmann::json ManhattanOptions::ToJson() const {
-  return {{"poses", poses},
-          {"seed", seed},
-          {"grid_step", grid_step},
-          {"block", block},
-          {"straight_probability", straight_probability},
-          {"left_probability", left_probability},
-          {"right_probability", right_probability},
-          {"u_turn_probability", 1 - straight_probability - left_probability - right_probability},
-          {"closure_min_separation", closure_min_separation},
-          {"max_closure_distance", max_closure_distance},
-          {"closure_attempts", closure_attempts},
-          {"closure_miss_weight", closure_miss_weight},
-          {"closure_falloff_distance", closure_falloff_distance},
-          {"closure_falloff_power", closure_falloff_power},
-          {"newer_first", newer_first},
-          {"noise_sigma", noise_sigma},
-          {"extra_rotation_sigma", extra_rotation_sigma}};
+  nlohmann::json j = *this;
+  j["u_turn_probability"] = 1 - straight_probability - left_probability - right_probability;
+  return j;
 }
 
 nlohmann::json ManhattanStats::ToJson() const {

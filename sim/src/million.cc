@@ -8,47 +8,38 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "loopbench/model/invalid.h"
+#include "loopbench/report/json_fields.h"
 #include "million_internal.h"
 
 namespace loopbench {
 
 bool MillionOptions::IsValid(std::string* error) const {
-  auto fail = [error](const char* why) {
-    if (error) *error = why;
-    return false;
-  };
   auto positive = [](double v) { return std::isfinite(v) && v > 0; };
-  if (towers < 1 || towers > 64) return fail("towers must be in [1, 64]");
-  if (stories < 1 || stories > 1000) return fail("stories must be in [1, 1000]");
+  if (towers < 1 || towers > 64) return Invalid(error, "towers must be in [1, 64]");
+  if (stories < 1 || stories > 1000) return Invalid(error, "stories must be in [1, 1000]");
   if (static_cast<long long>(towers) * stories > 4000)
-    return fail("towers * stories must be at most 4000 (landmark ids are 32-bit)");
-  if (!(positive(sensor_range) && sensor_range <= 10)) return fail("sensor_range must be in (0, 10] m");
+    return Invalid(error, "towers * stories must be at most 4000 (landmark ids are 32-bit)");
+  if (!(positive(sensor_range) && sensor_range <= 10))
+    return Invalid(error, "sensor_range must be in (0, 10] m");
   if (!(sensor_fov_degrees > 0 && sensor_fov_degrees <= 360))
-    return fail("sensor_fov_degrees must be in (0, 360]");
+    return Invalid(error, "sensor_fov_degrees must be in (0, 360]");
   if (!(positive(sigma_bearing_degrees) && positive(sigma_range_fraction)))
-    return fail("sigma_bearing_degrees and sigma_range_fraction must be positive");
+    return Invalid(error, "sigma_bearing_degrees and sigma_range_fraction must be positive");
   if (!(positive(odometry_sigma) && positive(robot_radius)))
-    return fail("odometry_sigma and robot_radius must be positive");
+    return Invalid(error, "odometry_sigma and robot_radius must be positive");
   if (!(positive(elevator_sigma_xy) && positive(elevator_sigma_theta)))
-    return fail("elevator_sigma_xy and elevator_sigma_theta must be positive");
-  if (!(step_length >= 0.05 && step_length <= 1.0)) return fail("step_length must be in [0.05, 1] m");
+    return Invalid(error, "elevator_sigma_xy and elevator_sigma_theta must be positive");
+  if (!(step_length >= 0.05 && step_length <= 1.0))
+    return Invalid(error, "step_length must be in [0.05, 1] m");
   return true;
 }
 
-nlohmann::json MillionOptions::ToJson() const {
-  return {{"seed", seed},
-          {"towers", towers},
-          {"stories", stories},
-          {"sensor_range", sensor_range},
-          {"sensor_fov_degrees", sensor_fov_degrees},
-          {"sigma_bearing_degrees", sigma_bearing_degrees},
-          {"sigma_range_fraction", sigma_range_fraction},
-          {"odometry_sigma", odometry_sigma},
-          {"robot_radius", robot_radius},
-          {"elevator_sigma_xy", elevator_sigma_xy},
-          {"elevator_sigma_theta", elevator_sigma_theta},
-          {"step_length", step_length}};
-}
+LOOPBENCH_JSON_FIELDS(MillionOptions, seed, towers, stories, sensor_range, sensor_fov_degrees,
+                      sigma_bearing_degrees, sigma_range_fraction, odometry_sigma, robot_radius,
+                      elevator_sigma_xy, elevator_sigma_theta, step_length)
+
+nlohmann::json MillionOptions::ToJson() const { return *this; }
 
 nlohmann::json MillionStats::ToJson() const {
   return {{"n", landmarks},

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "loopbench/geometry/se2.h"
+#include "loopbench/geometry/segment.h"
 #include "loopbench/sim/million.h"
 #include "loopbench/sim/random.h"
 
@@ -16,11 +17,6 @@ namespace loopbench::million_internal {
 inline constexpr double kStoryWidth = 85.0, kStoryHeight = 92.0;
 inline constexpr double kTowerPitch = 100.0;
 inline constexpr double kCorridorWidth = 2.0;
-
-struct Segment {
-  Vector2 a = Vector2::Zero();
-  Vector2 b = Vector2::Zero();
-};
 
 // One story in its own coordinates (the tower's plane offset is added by the caller).
 struct StoryPlan {
@@ -103,7 +99,7 @@ struct MillionWorld::Impl {
   million_internal::Floor upper;   // stories >= 1, story-local coordinates
   million_internal::Floor ground;  // every tower's ground floor and the corridor, plane coordinates
   std::vector<int> ground_owner;   // tower of each ground-floor landmark
-  std::vector<million_internal::Segment> corridor_walls;
+  std::vector<Segment> corridor_walls;
   // Routes in story-local coordinates: [0] north half counter-clockwise (east -> west), [1] south half.
   std::vector<SE2> routes[2];
   std::vector<std::vector<SE2>> transfers;  // plane coordinates

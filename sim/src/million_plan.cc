@@ -35,48 +35,6 @@ struct Room {
   Vector2 inward;  // unit normal from the corridor into the room
 };
 
-long long Key(double v) { return std::llround(v * 1000.0); }
-
-struct Lines {
-  std::map<long long, std::vector<Interval>> horizontal, vertical, horizontal_gaps, vertical_gaps;
-
-  void AddRect(const Rect& r) {
-    horizontal[Key(r.y0)].push_back({r.x0, r.x1});
-    horizontal[Key(r.y1)].push_back({r.x0, r.x1});
-    vertical[Key(r.x0)].push_back({r.y0, r.y1});
-    vertical[Key(r.x1)].push_back({r.y0, r.y1});
-  }
-  void AddGap(const Vector2& centre, const Vector2& inward, double width) {
-    if (inward.y() != 0) {
-      horizontal_gaps[Key(centre.y())].push_back({centre.x() - width / 2, centre.x() + width / 2});
-    } else {
-      vertical_gaps[Key(centre.x())].push_back({centre.y() - width / 2, centre.y() + width / 2});
-    }
-  }
-  void Emit(std::vector<Segment>* walls, std::vector<Segment>* doors) const {
-    auto emit = [&](const auto& lines, const auto& gaps_by_line, bool is_horizontal) {
-      for (const auto& [key, intervals] : lines) {
-        const double c = static_cast<double>(key) / 1000.0;
-        std::vector<Interval> gaps;
-        if (const auto it = gaps_by_line.find(key); it != gaps_by_line.end()) {
-          gaps = sim_internal::MergeIntervals(it->second);
-        }
-        auto segment = [&](const Interval& i) {
-          return is_horizontal ? Segment{Vector2(i.first, c), Vector2(i.second, c)}
-                               : Segment{Vector2(c, i.first), Vector2(c, i.second)};
-        };
-        for (const Interval& i :
-             sim_internal::SubtractIntervals(sim_internal::MergeIntervals(intervals), gaps)) {
-          walls->push_back(segment(i));
-        }
-        for (const Interval& g : gaps) doors->push_back(segment(g));
-      }
-    };
-    emit(horizontal, horizontal_gaps, true);
-    emit(vertical, vertical_gaps, false);
-  }
-};
-
 // `count` rooms side by side along [lo, hi] of one band; `along_x` when the band runs in x.
 void AddBand(double lo, double hi, int count, bool along_x, double band0, double band1, double door_at,
              const Vector2& inward, std::vector<Room>* rooms) {
@@ -164,9 +122,9 @@ StoryPlan MakeStoryPlan(Random& rng) {
 
   StoryPlan plan;
   plan.rooms = static_cast<int>(rooms.size());
-  Lines lines;
+  sim_internal::WallLines lines;
   for (const Room& room : rooms) {
-    lines.AddRect(room.r);
+    lines.AddRect(room.r.x0, room.r.y0, room.r.x1, room.r.y1);
     lines.AddGap(room.door, room.inward, kDoor);
   }
   const std::vector<Rect> closed = {{0, 0, kBand, kBand},
@@ -180,7 +138,7 @@ StoryPlan MakeStoryPlan(Random& rng) {
                                     {core, core, W - core, H - core},
                                     {ci + 2, kElevatorY0, core, kElevatorY1},
                                     {W - core, kElevatorY0, W - ci - 2, kElevatorY1}};
-  for (const Rect& r : closed) lines.AddRect(r);
+  for (const Rect& r : closed) lines.AddRect(r.x0, r.y0, r.x1, r.y1);
   lines.Emit(&plan.walls, &plan.doors);
   plan.passage_floor_wall = {Vector2(kPassageX0, 0), Vector2(kPassageX1, 0)};
 

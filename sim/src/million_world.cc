@@ -46,11 +46,11 @@ MillionWorld::Impl::Impl(const MillionOptions& o)
   Random plan_rng = Random::Stream(o.seed, 1);
   story = million_internal::MakeStoryPlan(plan_rng);
   const double cell = std::max(o.sensor_range, 1.0);
-  std::vector<million_internal::Segment> upper_walls = story.walls;
+  std::vector<Segment> upper_walls = story.walls;
   upper_walls.push_back(story.passage_floor_wall);
   upper = million_internal::Floor(upper_walls, story.landmarks, cell);
 
-  std::vector<million_internal::Segment> ground_walls;
+  std::vector<Segment> ground_walls;
   std::vector<Vector2> ground_landmarks;
   for (int t = 0; t < o.towers; ++t) {
     const Vector2 offset(t * kTowerPitch, 0);

@@ -109,4 +109,42 @@ std::vector<Interval> SubtractIntervals(const std::vector<Interval>& walls,
   return out;
 }
 
+namespace {
+long long Key(double v) { return std::llround(v * 1000.0); }
+}  // namespace
+
+void WallLines::AddRect(double x0, double y0, double x1, double y1) {
+  horizontal_[Key(y0)].push_back({x0, x1});
+  horizontal_[Key(y1)].push_back({x0, x1});
+  vertical_[Key(x0)].push_back({y0, y1});
+  vertical_[Key(x1)].push_back({y0, y1});
+}
+
+void WallLines::AddGap(const Vector2& centre, const Vector2& inward, double width) {
+  if (inward.y() != 0) {  // the wall is horizontal
+    horizontal_gaps_[Key(centre.y())].push_back({centre.x() - width / 2, centre.x() + width / 2});
+  } else {
+    vertical_gaps_[Key(centre.x())].push_back({centre.y() - width / 2, centre.y() + width / 2});
+  }
+}
+
+void WallLines::Emit(std::vector<Segment>* walls, std::vector<Segment>* gaps) const {
+  auto emit = [&](const Lines& lines, const Lines& gaps_by_line, bool horizontal) {
+    for (const auto& [key, intervals] : lines) {
+      const double c = static_cast<double>(key) / 1000.0;
+      std::vector<Interval> cut;
+      if (const auto it = gaps_by_line.find(key); it != gaps_by_line.end()) cut = MergeIntervals(it->second);
+      auto segment = [&](const Interval& i) {
+        return horizontal ? Segment{Vector2(i.first, c), Vector2(i.second, c)}
+                          : Segment{Vector2(c, i.first), Vector2(c, i.second)};
+      };
+      for (const Interval& i : SubtractIntervals(MergeIntervals(intervals), cut))
+        walls->push_back(segment(i));
+      for (const Interval& g : cut) gaps->push_back(segment(g));
+    }
+  };
+  emit(horizontal_, horizontal_gaps_, true);
+  emit(vertical_, vertical_gaps_, false);
+}
+
 }  // namespace loopbench::sim_internal

@@ -3,10 +3,12 @@
 // Helpers shared by the simulated worlds (building.cc, million*.cc): path rounding and sampling, the
 // docs/treemap.md §2 odometry covariance, segment intersection and interval sets for floor plans.
 
+#include <map>
 #include <utility>
 #include <vector>
 
 #include "loopbench/geometry/se2.h"
+#include "loopbench/geometry/segment.h"
 
 namespace loopbench::sim_internal {
 
@@ -41,5 +43,20 @@ std::vector<Interval> MergeIntervals(std::vector<Interval> v);
 // Merged intervals minus sorted, merged gaps.
 std::vector<Interval> SubtractIntervals(const std::vector<Interval>& walls,
                                         const std::vector<Interval>& gaps);
+
+// A floor plan's walls on axis-parallel lines, keyed by the line's coordinate in millimetres (so that
+// 6 + 6.6 * 5 and 39 meet): rectangles' sides and the gaps cut in them, merged per line.
+class WallLines {
+ public:
+  void AddRect(double x0, double y0, double x1, double y1);
+  // A gap of `width` centred on `centre` in the wall whose normal is `inward` (axis-parallel).
+  void AddGap(const Vector2& centre, const Vector2& inward, double width);
+  // The walls with the gaps cut out, and the gaps, horizontal lines first, each in order of its coordinate.
+  void Emit(std::vector<Segment>* walls, std::vector<Segment>* gaps) const;
+
+ private:
+  using Lines = std::map<long long, std::vector<Interval>>;
+  Lines horizontal_, vertical_, horizontal_gaps_, vertical_gaps_;  // y -> x intervals, x -> y intervals
+};
 
 }  // namespace loopbench::sim_internal

@@ -6,25 +6,23 @@
 #include <string>
 #include <utility>
 
+#include "loopbench/model/invalid.h"
 #include "loopbench/model/problem2d_builder.h"
 #include "loopbench/sim/random.h"
 
 namespace loopbench {
 
 bool SmallWorldOptions::IsValid(std::string* error) const {
-  auto fail = [error](const char* why) {
-    if (error) *error = why;
-    return false;
-  };
-  if (poses < 2) return fail("poses must be at least 2");
-  if (landmarks < 0) return fail("landmarks must be non-negative");
+  if (poses < 2) return Invalid(error, "poses must be at least 2");
+  if (landmarks < 0) return Invalid(error, "landmarks must be non-negative");
   if (!(turn_probability >= 0 && u_turn_probability >= 0 && turn_probability + u_turn_probability <= 1)) {
-    return fail("turn probabilities must be in [0, 1] and sum to at most 1");
+    return Invalid(error, "turn probabilities must be in [0, 1] and sum to at most 1");
   }
   if (!(closure_probability >= 0 && closure_probability <= 1))
-    return fail("closure_probability must be in [0, 1]");
-  if (!(sigma_xy > 0 && sigma_theta > 0 && sigma_point > 0)) return fail("noise sigmas must be positive");
-  if (!(sensor_range > 0 && closure_radius >= 0)) return fail("ranges must be positive");
+    return Invalid(error, "closure_probability must be in [0, 1]");
+  if (!(sigma_xy > 0 && sigma_theta > 0 && sigma_point > 0))
+    return Invalid(error, "noise sigmas must be positive");
+  if (!(sensor_range > 0 && closure_radius >= 0)) return Invalid(error, "ranges must be positive");
   return true;
 }
 

@@ -11,18 +11,15 @@
 #include <string>
 
 #include "ekf/ekf_common.h"
+#include "loopbench/model/invalid.h"
 #include "loopbench/report/json_fields.h"
 
 namespace loopbench {
 
 bool CekfOptions::IsValid(std::string* error) const {
   if (!EkfOptions::IsValid(error)) return false;
-  auto fail = [error](const char* why) {
-    if (error) *error = why;
-    return false;
-  };
-  if (max_area_landmarks < 0) return fail("max_area_landmarks must be >= 0");
-  if (keep_recent_steps < 0) return fail("keep_recent_steps must be >= 0");
+  if (max_area_landmarks < 0) return Invalid(error, "max_area_landmarks must be >= 0");
+  if (keep_recent_steps < 0) return Invalid(error, "keep_recent_steps must be >= 0");
   return true;
 }
 

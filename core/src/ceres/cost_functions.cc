@@ -11,8 +11,6 @@ namespace loopbench::internal {
 namespace {
 
 using RowMajor33 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
-using RowMajor23 = Eigen::Matrix<double, 2, 3, Eigen::RowMajor>;
-using RowMajor22 = Eigen::Matrix<double, 2, 2, Eigen::RowMajor>;
 
 template <typename Matrix>
 Matrix UpperCholesky(const Matrix& information) {
@@ -27,6 +25,24 @@ Matrix UpperCholesky(const Matrix& information) {
 }
 
 SE2 PoseFromBlock(const double* x) { return SE2(x[0], x[1], x[2]); }
+
+// r = U e, and J_r_k = U J_e_k (row-major) for each of the two blocks whose Jacobian Ceres asks for.
+template <int R, int A, int B>
+void Whiten(const Eigen::Matrix<double, R, R>& U, const Eigen::Matrix<double, R, 1>& e,
+            const Eigen::Matrix<double, R, A>& J_e_a, const Eigen::Matrix<double, R, B>& J_e_b,
+            double* residuals, double** jacobians) {
+  Eigen::Map<Eigen::Matrix<double, R, 1>> r(residuals);
+  r = U * e;
+  if (jacobians == nullptr) return;
+  if (jacobians[0] != nullptr) {
+    Eigen::Map<Eigen::Matrix<double, R, A, Eigen::RowMajor>> J_r_a(jacobians[0]);
+    J_r_a = U * J_e_a;
+  }
+  if (jacobians[1] != nullptr) {
+    Eigen::Map<Eigen::Matrix<double, R, B, Eigen::RowMajor>> J_r_b(jacobians[1]);
+    J_r_b = U * J_e_b;
+  }
+}
 
 }  // namespace
 
@@ -43,17 +59,7 @@ bool PoseEdgeCostFunction::Evaluate(double const* const* parameters, double* res
   Matrix3 J_e_xi, J_e_xj;
   const Vector3 e = PoseEdgeError(PoseFromBlock(parameters[0]), PoseFromBlock(parameters[1]), measurement_,
                                   want_i ? &J_e_xi : nullptr, want_j ? &J_e_xj : nullptr);
-  // r = U e, so J_r_x = U J_e_x.
-  Eigen::Map<Vector3> r(residuals);
-  r = sqrt_information_ * e;
-  if (want_i) {
-    Eigen::Map<RowMajor33> J_r_xi(jacobians[0]);
-    J_r_xi = sqrt_information_ * J_e_xi;
-  }
-  if (want_j) {
-    Eigen::Map<RowMajor33> J_r_xj(jacobians[1]);
-    J_r_xj = sqrt_information_ * J_e_xj;
-  }
+  Whiten(sqrt_information_, e, J_e_xi, J_e_xj, residuals, jacobians);
   return true;
 }
 
@@ -68,17 +74,7 @@ bool ObservationCostFunction::Evaluate(double const* const* parameters, double* 
   Matrix2 J_e_l;
   const Vector2 e = ObservationError(PoseFromBlock(parameters[0]), Eigen::Map<const Vector2>(parameters[1]),
                                      measurement_, want_x ? &J_e_xi : nullptr, want_l ? &J_e_l : nullptr);
-  // r = U e, so J_r_xi = U J_e_xi and J_r_l = U J_e_l.
-  Eigen::Map<Vector2> r(residuals);
-  r = sqrt_information_ * e;
-  if (want_x) {
-    Eigen::Map<RowMajor23> J_r_xi(jacobians[0]);
-    J_r_xi = sqrt_information_ * J_e_xi;
-  }
-  if (want_l) {
-    Eigen::Map<RowMajor22> J_r_l(jacobians[1]);
-    J_r_l = sqrt_information_ * J_e_l;
-  }
+  Whiten(sqrt_information_, e, J_e_xi, J_e_l, residuals, jacobians);
   return true;
 }
 

@@ -12,6 +12,7 @@
 
 #include "ceres/ceres_module.h"
 #include "loopbench/model/chi2.h"
+#include "loopbench/model/invalid.h"
 
 namespace loopbench {
 namespace {
@@ -44,17 +45,17 @@ std::vector<Initialisation> GroundTruthOptions::Best() {
 }
 
 bool GroundTruthOptions::IsValid(std::string* error) const {
-  auto fail = [error](const std::string& message) {
-    if (error != nullptr) *error = message;
-    return false;
-  };
-  if (initialisations.empty()) return fail("no initialisations given");
-  if (max_iterations < 1) return fail("max_iterations must be at least 1");
-  if (!IsFiniteNonNegative(function_tolerance)) return fail("function_tolerance must be finite and >= 0");
-  if (!IsFiniteNonNegative(gradient_tolerance)) return fail("gradient_tolerance must be finite and >= 0");
-  if (!IsFiniteNonNegative(parameter_tolerance)) return fail("parameter_tolerance must be finite and >= 0");
-  if (!IsFiniteNonNegative(minima_tolerance)) return fail("minima_tolerance must be finite and >= 0");
-  if (num_threads < 1) return fail("num_threads must be at least 1");
+  if (initialisations.empty()) return Invalid(error, "no initialisations given");
+  if (max_iterations < 1) return Invalid(error, "max_iterations must be at least 1");
+  if (!IsFiniteNonNegative(function_tolerance))
+    return Invalid(error, "function_tolerance must be finite and >= 0");
+  if (!IsFiniteNonNegative(gradient_tolerance))
+    return Invalid(error, "gradient_tolerance must be finite and >= 0");
+  if (!IsFiniteNonNegative(parameter_tolerance))
+    return Invalid(error, "parameter_tolerance must be finite and >= 0");
+  if (!IsFiniteNonNegative(minima_tolerance))
+    return Invalid(error, "minima_tolerance must be finite and >= 0");
+  if (num_threads < 1) return Invalid(error, "num_threads must be at least 1");
   return incremental.IsValid(error);
 }
 

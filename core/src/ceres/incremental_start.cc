@@ -12,6 +12,7 @@
 
 #include "loopbench/geometry/angles.h"
 #include "loopbench/gn/gauss_newton.h"
+#include "loopbench/model/invalid.h"
 #include "loopbench/report/json_fields.h"
 
 namespace loopbench {
@@ -134,16 +135,12 @@ void HeldVertices(const Problem2D& problem, std::vector<bool>* pose, std::vector
 }  // namespace
 
 bool IncrementalStartOptions::IsValid(std::string* error) const {
-  auto fail = [error](const std::string& message) {
-    if (error != nullptr) *error = message;
-    return false;
-  };
-  if (first_solve_poses < 2) return fail("incremental start: first_solve_poses must be at least 2");
+  if (first_solve_poses < 2) return Invalid(error, "incremental start: first_solve_poses must be at least 2");
   if (!(std::isfinite(growth) && growth > 1.0))
-    return fail("incremental start: growth must be finite and > 1");
-  if (max_iterations < 1) return fail("incremental start: max_iterations must be at least 1");
+    return Invalid(error, "incremental start: growth must be finite and > 1");
+  if (max_iterations < 1) return Invalid(error, "incremental start: max_iterations must be at least 1");
   if (!(std::isfinite(function_tolerance) && function_tolerance >= 0.0)) {
-    return fail("incremental start: function_tolerance must be finite and >= 0");
+    return Invalid(error, "incremental start: function_tolerance must be finite and >= 0");
   }
   return true;
 }

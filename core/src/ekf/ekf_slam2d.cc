@@ -6,6 +6,7 @@
 #include <string>
 
 #include "ekf/ekf_common.h"
+#include "loopbench/model/invalid.h"
 #include "loopbench/model/residuals.h"
 #include "loopbench/report/json_fields.h"
 
@@ -14,17 +15,13 @@ namespace loopbench {
 using ekf_internal::PosePrediction;
 
 bool EkfOptions::IsValid(std::string* error) const {
-  auto fail = [error](const char* why) {
-    if (error) *error = why;
-    return false;
-  };
   if (!first_pose_covariance.allFinite() ||
       !first_pose_covariance.isApprox(first_pose_covariance.transpose()))
-    return fail("first_pose_covariance must be finite and symmetric");
+    return Invalid(error, "first_pose_covariance must be finite and symmetric");
   if (first_pose_covariance.ldlt().vectorD().minCoeff() < 0)
-    return fail("first_pose_covariance must be positive semi-definite");
-  if (reserve_landmarks < 0) return fail("reserve_landmarks must be >= 0");
-  if (!(growth_factor >= 1.0)) return fail("growth_factor must be >= 1");
+    return Invalid(error, "first_pose_covariance must be positive semi-definite");
+  if (reserve_landmarks < 0) return Invalid(error, "reserve_landmarks must be >= 0");
+  if (!(growth_factor >= 1.0)) return Invalid(error, "growth_factor must be >= 1");
   return true;
 }
 

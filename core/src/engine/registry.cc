@@ -26,16 +26,14 @@ std::vector<std::string> With(std::vector<std::string> base, std::initializer_li
 
 EngineSummary Summary(const std::string& engine, int iterations, double seconds, double initial_chi2,
                       double final_chi2, bool converged, json details, json options) {
-  EngineSummary out;
-  out.engine = engine;
-  out.iterations = iterations;
-  out.seconds = seconds;
-  out.initial_chi2 = initial_chi2;
-  out.final_chi2 = final_chi2;
-  out.converged = converged;
-  out.details = std::move(details);
-  out.options = std::move(options);
-  return out;
+  return {.engine = engine,
+          .iterations = iterations,
+          .seconds = seconds,
+          .initial_chi2 = initial_chi2,
+          .final_chi2 = final_chi2,
+          .converged = converged,
+          .details = std::move(details),
+          .options = std::move(options)};
 }
 
 EngineSummary FromIterative(const IterativeSummary& s, json options) {

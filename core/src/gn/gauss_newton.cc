@@ -12,6 +12,7 @@
 #include "gn/normal_equations.h"
 #include "loopbench/model/chi2.h"
 #include "loopbench/model/input_error.h"
+#include "loopbench/model/invalid.h"
 #include "loopbench/model/validate.h"
 #include "loopbench/report/json_fields.h"
 
@@ -186,17 +187,14 @@ void Solver::Run(Clock::time_point start) {
 }  // namespace
 
 bool GaussNewtonOptions::IsValid(std::string* error) const {
-  auto fail = [error](const std::string& message) {
-    if (error != nullptr) *error = message;
-    return false;
-  };
   auto non_negative = [](double v) { return std::isfinite(v) && v >= 0.0; };
-  if (max_iterations < 0) return fail("max_iterations must be >= 0");
-  if (!non_negative(function_tolerance)) return fail("function_tolerance must be finite and >= 0");
-  if (!non_negative(step_tolerance)) return fail("step_tolerance must be finite and >= 0");
-  if (!(std::isfinite(initial_lambda) && initial_lambda > 0.0)) return fail("initial_lambda must be > 0");
+  if (max_iterations < 0) return Invalid(error, "max_iterations must be >= 0");
+  if (!non_negative(function_tolerance)) return Invalid(error, "function_tolerance must be finite and >= 0");
+  if (!non_negative(step_tolerance)) return Invalid(error, "step_tolerance must be finite and >= 0");
+  if (!(std::isfinite(initial_lambda) && initial_lambda > 0.0))
+    return Invalid(error, "initial_lambda must be > 0");
   if (!(std::isfinite(max_lambda) && max_lambda >= initial_lambda))
-    return fail("max_lambda must be finite and >= initial_lambda");
+    return Invalid(error, "max_lambda must be finite and >= initial_lambda");
   return true;
 }
 

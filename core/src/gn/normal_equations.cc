@@ -18,8 +18,6 @@ struct Neighbour {
   bool operator==(const Neighbour& o) const { return var == o.var; }
 };
 
-using RowMajor33 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
-
 }  // namespace
 
 NormalEquations::NormalEquations(const Problem2D& problem) {
@@ -127,6 +125,39 @@ void NormalEquations::AddOffDiagonal(int col_var, int col_size, int within, int 
   }
 }
 
+template <int R, int C>
+void NormalEquations::AddBlock(int var, const Eigen::Matrix<double, R, C>& J,
+                               const Eigen::Matrix<double, R, 1>& We, const Eigen::Matrix<double, R, C>& WJ,
+                               std::vector<double>* g, double* values) const {
+  if (var < 0) return;
+  Eigen::Map<Eigen::Matrix<double, C, 1>>(g->data() + var) += J.transpose() * We;
+  const Eigen::Matrix<double, C, C, Eigen::RowMajor> H = J.transpose() * WJ;
+  AddDiagonal(var, C, H.data(), C, values);
+}
+
+template <int R, int A, int B>
+double NormalEquations::AddTerm(const Slot& s, const Eigen::Matrix<double, R, 1>& e,
+                                const Eigen::Matrix<double, R, R>& W, const Eigen::Matrix<double, R, A>& J_a,
+                                const Eigen::Matrix<double, R, B>& J_b, std::vector<double>* g,
+                                double* values) const {
+  const Eigen::Matrix<double, R, 1> We = W * e;
+  if (s.first < 0 && s.second < 0) return e.dot(We);
+  const Eigen::Matrix<double, R, A> WJa = W * J_a;
+  const Eigen::Matrix<double, R, B> WJb = W * J_b;
+  AddBlock(s.first, J_a, We, WJa, g, values);
+  AddBlock(s.second, J_b, We, WJb, g, values);
+  if (s.off_diagonal < 0) return e.dot(We);
+  // Rows of the higher-offset end, columns of the lower.
+  if (s.first < s.second) {
+    const Eigen::Matrix<double, B, A, Eigen::RowMajor> H = J_b.transpose() * WJa;
+    AddOffDiagonal(s.first, A, s.off_diagonal, B, H.data(), A, values);
+  } else {
+    const Eigen::Matrix<double, A, B, Eigen::RowMajor> H = J_a.transpose() * WJb;
+    AddOffDiagonal(s.second, B, s.off_diagonal, A, H.data(), B, values);
+  }
+  return e.dot(We);
+}
+
 double NormalEquations::Assemble(const Problem2D& problem, double* values, std::vector<double>* g) const {
   std::fill_n(values, row_index_.size(), 0.0);
   g->assign(size_, 0.0);
@@ -134,62 +165,19 @@ double NormalEquations::Assemble(const Problem2D& problem, double* values, std::
   Matrix3 J_e_xi, J_e_xj;
   for (size_t k = 0; k < problem.edges.size(); ++k) {
     const PoseEdge& edge = problem.edges[k];
-    const Slot& s = edge_slots_[k];
     const Vector3 e =
         gn::LinearizePoseEdge(problem.poses[edge.from].estimate, problem.poses[edge.to].estimate,
                               edge.measurement, &J_e_xi, &J_e_xj);
-    const Vector3 we = edge.information * e;
-    chi2 += e.dot(we);
-    if (s.first < 0 && s.second < 0) continue;
-    const Matrix3 WJi = edge.information * J_e_xi, WJj = edge.information * J_e_xj;
-    if (s.first >= 0) {
-      Eigen::Map<Vector3>(g->data() + s.first) += J_e_xi.transpose() * we;
-      const RowMajor33 H = J_e_xi.transpose() * WJi;
-      AddDiagonal(s.first, 3, H.data(), 3, values);
-    }
-    if (s.second >= 0) {
-      Eigen::Map<Vector3>(g->data() + s.second) += J_e_xj.transpose() * we;
-      const RowMajor33 H = J_e_xj.transpose() * WJj;
-      AddDiagonal(s.second, 3, H.data(), 3, values);
-    }
-    if (s.off_diagonal < 0) continue;
-    // Rows of the higher-offset end, columns of the lower.
-    const RowMajor33 H =
-        s.first < s.second ? RowMajor33(J_e_xj.transpose() * WJi) : RowMajor33(J_e_xi.transpose() * WJj);
-    AddOffDiagonal(std::min(s.first, s.second), 3, s.off_diagonal, 3, H.data(), 3, values);
+    chi2 += AddTerm(edge_slots_[k], e, edge.information, J_e_xi, J_e_xj, g, values);
   }
   Matrix23 J_e_x;
   Matrix2 J_e_l;
-  using RowMajor32 = Eigen::Matrix<double, 3, 2, Eigen::RowMajor>;
-  using RowMajor22 = Eigen::Matrix<double, 2, 2, Eigen::RowMajor>;
   for (size_t k = 0; k < problem.observations.size(); ++k) {
     const Observation& obs = problem.observations[k];
-    const Slot& s = observation_slots_[k];
     const Vector2 e =
         gn::LinearizeObservation(problem.poses[obs.pose].estimate, problem.points[obs.point].estimate,
                                  obs.measurement, &J_e_x, &J_e_l);
-    const Vector2 we = obs.information * e;
-    chi2 += e.dot(we);
-    const Eigen::Matrix<double, 2, 3> WJx = obs.information * J_e_x;
-    const Matrix2 WJl = obs.information * J_e_l;
-    if (s.first >= 0) {
-      Eigen::Map<Vector3>(g->data() + s.first) += J_e_x.transpose() * we;
-      const RowMajor33 H = J_e_x.transpose() * WJx;
-      AddDiagonal(s.first, 3, H.data(), 3, values);
-    }
-    if (s.second >= 0) {
-      Eigen::Map<Vector2>(g->data() + s.second) += J_e_l.transpose() * we;
-      const RowMajor22 H = J_e_l.transpose() * WJl;
-      AddDiagonal(s.second, 2, H.data(), 2, values);
-    }
-    if (s.off_diagonal < 0) continue;
-    if (s.first < s.second) {  // point rows (2) under pose columns (3)
-      const Eigen::Matrix<double, 2, 3, Eigen::RowMajor> H = J_e_l.transpose() * WJx;
-      AddOffDiagonal(s.first, 3, s.off_diagonal, 2, H.data(), 3, values);
-    } else {  // pose rows (3) under point columns (2)
-      const RowMajor32 H = J_e_x.transpose() * WJl;
-      AddOffDiagonal(s.second, 2, s.off_diagonal, 3, H.data(), 2, values);
-    }
+    chi2 += AddTerm(observation_slots_[k], e, obs.information, J_e_x, J_e_l, g, values);
   }
   return chi2;
 }

@@ -7,6 +7,7 @@
 // Variables: each free pose 3 (x, y, theta), then each free point 2 (x, y); gauge poses and fixed points have
 // none. An edge with one fixed end adds only to the other end's diagonal block.
 
+#include <Eigen/Core>
 #include <vector>
 
 #include "loopbench/model/problem2d.h"
@@ -39,6 +40,17 @@ class NormalEquations {
     int off_diagonal = -1;
   };
   void AddDiagonal(int var, int size, const double* block, int ld, double* values) const;
+  // For the block of C variables at `var` (nothing when var < 0): g += J^T W e and its diagonal block
+  // += J^T W J, given We and WJ.
+  template <int R, int C>
+  void AddBlock(int var, const Eigen::Matrix<double, R, C>& J, const Eigen::Matrix<double, R, 1>& We,
+                const Eigen::Matrix<double, R, C>& WJ, std::vector<double>* g, double* values) const;
+  // One residual e (information W) over blocks a and b at slot s, J_a = de/da and J_b = de/db: its
+  // gradient and Hessian blocks into g and values. Returns e^T W e.
+  template <int R, int A, int B>
+  double AddTerm(const Slot& s, const Eigen::Matrix<double, R, 1>& e, const Eigen::Matrix<double, R, R>& W,
+                 const Eigen::Matrix<double, R, A>& J_a, const Eigen::Matrix<double, R, B>& J_b,
+                 std::vector<double>* g, double* values) const;
   void AddOffDiagonal(int col_var, int col_size, int within, int rows, const double* block, int ld,
                       double* values) const;
 

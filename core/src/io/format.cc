@@ -8,6 +8,7 @@
 #include "loopbench/io/isam.h"
 #include "loopbench/io/toro.h"
 #include "loopbench/model/input_error.h"
+#include "report/enum_names.h"
 
 namespace loopbench {
 namespace {
@@ -43,26 +44,13 @@ bool FormatFromExtension(const std::string& path, FileFormat* format) {
 
 }  // namespace
 
-std::string_view ToString(FileFormat format) {
-  switch (format) {
-    case FileFormat::kG2o:
-      return "g2o";
-    case FileFormat::kToro:
-      return "toro";
-    case FileFormat::kIsam:
-      return "isam";
-  }
-  return "unknown";
-}
+constexpr internal::EnumNames<FileFormat, 3> kFormatNames{
+    {{FileFormat::kG2o, "g2o"}, {FileFormat::kToro, "toro"}, {FileFormat::kIsam, "isam"}}};
+
+std::string_view ToString(FileFormat format) { return internal::NameOf(kFormatNames, format, "unknown"); }
 
 bool ParseFileFormat(std::string_view text, FileFormat* format) {
-  for (FileFormat candidate : {FileFormat::kG2o, FileFormat::kToro, FileFormat::kIsam}) {
-    if (text == ToString(candidate)) {
-      *format = candidate;
-      return true;
-    }
-  }
-  return false;
+  return internal::ValueNamed(kFormatNames, text, format);
 }
 
 // The first decisive tag wins. EDGE2 alone is ambiguous (TORO and iSAM): keep looking for a VERTEX2 or

@@ -105,36 +105,33 @@ void ExpectAtLeastValues(const Record& record, std::size_t n) {
   }
 }
 
-double ParseDouble(const Record& record, std::size_t i, const char* what) {
+namespace {
+
+// Value i as a T by std::from_chars, the whole token (a leading '+' allowed); the errors say the value is
+// out of `range` or is not `kind`.
+template <typename T>
+T ParseNumber(const Record& record, std::size_t i, const char* what, const char* range, const char* kind) {
   const std::string_view token = Token(record, i);
   const std::string_view text = StripPlus(token);
-  double value = 0.0;
+  T value{};
   const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (ec == std::errc::result_out_of_range) {
-    record.Fail(ValueLabel(record, i, what) + " '" + std::string(token) +
-                "' is out of the range of a double");
-  }
-  if (ec != std::errc() || ptr != text.data() + text.size()) {
-    record.Fail(ValueLabel(record, i, what) + " '" + std::string(token) + "' is not a number");
-  }
+  const std::string quoted = ValueLabel(record, i, what) + " '" + std::string(token) + "' is ";
+  if (ec == std::errc::result_out_of_range) record.Fail(quoted + "out of " + range);
+  if (ec != std::errc() || ptr != text.data() + text.size()) record.Fail(quoted + "not " + kind);
+  return value;
+}
+
+}  // namespace
+
+double ParseDouble(const Record& record, std::size_t i, const char* what) {
+  const double value = ParseNumber<double>(record, i, what, "the range of a double", "a number");
   if (std::isnan(value)) record.Fail(ValueLabel(record, i, what) + " is nan");
   if (std::isinf(value)) record.Fail(ValueLabel(record, i, what) + " is " + (value > 0 ? "inf" : "-inf"));
   return value;
 }
 
 VertexId ParseId(const Record& record, std::size_t i, const char* what) {
-  const std::string_view token = Token(record, i);
-  const std::string_view text = StripPlus(token);
-  VertexId value = 0;
-  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (ec == std::errc::result_out_of_range) {
-    record.Fail(ValueLabel(record, i, what) + " '" + std::string(token) +
-                "' is out of range for a 64-bit id");
-  }
-  if (ec != std::errc() || ptr != text.data() + text.size()) {
-    record.Fail(ValueLabel(record, i, what) + " '" + std::string(token) + "' is not an integer id");
-  }
-  return value;
+  return ParseNumber<VertexId>(record, i, what, "range for a 64-bit id", "an integer id");
 }
 
 void AddPoseVertex(const Record& record, Problem2DBuilder* builder) {

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "loopbench/geometry/angles.h"
+#include "report/enum_names.h"
 
 namespace loopbench {
 namespace {
@@ -283,31 +284,19 @@ void InitialiseChordal(Problem2D* problem) {
 
 }  // namespace
 
+constexpr internal::EnumNames<Initialisation, 5> kInitialisationNames{
+    {{Initialisation::kFile, "file"},
+     {Initialisation::kOdometry, "odometry"},
+     {Initialisation::kTree, "tree"},
+     {Initialisation::kChordal, "chordal"},
+     {Initialisation::kIncremental, "incremental"}}};
+
 std::string_view ToString(Initialisation init) {
-  switch (init) {
-    case Initialisation::kFile:
-      return "file";
-    case Initialisation::kOdometry:
-      return "odometry";
-    case Initialisation::kTree:
-      return "tree";
-    case Initialisation::kChordal:
-      return "chordal";
-    case Initialisation::kIncremental:
-      return "incremental";
-  }
-  return "unknown";
+  return internal::NameOf(kInitialisationNames, init, "unknown");
 }
 
 bool ParseInitialisation(std::string_view text, Initialisation* init) {
-  for (Initialisation candidate : {Initialisation::kFile, Initialisation::kOdometry, Initialisation::kTree,
-                                   Initialisation::kChordal, Initialisation::kIncremental}) {
-    if (text == ToString(candidate)) {
-      *init = candidate;
-      return true;
-    }
-  }
-  return false;
+  return internal::ValueNamed(kInitialisationNames, text, init);
 }
 
 void Initialise(Initialisation init, Problem2D* problem) {

@@ -3,20 +3,17 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "loopbench/model/invalid.h"
 #include "loopbench/report/json_fields.h"
 
 namespace loopbench {
 
 bool StoppingRule::IsValid(std::string* error) const {
-  auto fail = [error](const char* why) {
-    if (error) *error = why;
-    return false;
-  };
-  if (max_iterations < 0) return fail("max_iterations must be non-negative");
-  if (!(max_seconds >= 0.0)) return fail("max_seconds must be non-negative");
+  if (max_iterations < 0) return Invalid(error, "max_iterations must be non-negative");
+  if (!(max_seconds >= 0.0)) return Invalid(error, "max_seconds must be non-negative");
   if (!(relative_decrease >= 0.0 && relative_decrease < 1.0))
-    return fail("relative_decrease must be in [0, 1)");
-  if (min_iterations < 0) return fail("min_iterations must be non-negative");
+    return Invalid(error, "relative_decrease must be in [0, 1)");
+  if (min_iterations < 0) return Invalid(error, "min_iterations must be non-negative");
   return true;
 }
 

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "loopbench/model/chi2.h"
+#include "loopbench/model/invalid.h"
 #include "relax/linear_system.h"
 
 // Multi-level relaxation (Frese, Larsson & Duckett 2005) as an aggregation multigrid on the linearised pose
@@ -42,12 +43,9 @@ namespace loopbench {
 
 bool MlrOptions::IsValid(std::string* error) const {
   if (!stopping.IsValid(error)) return false;
-  auto fail = [error](const char* why) {
-    if (error) *error = why;
-    return false;
-  };
-  if (pre_smoothing_sweeps < 0 || post_smoothing_sweeps < 0) return fail("smoothing sweeps must be >= 0");
-  if (coarsest_size < 1) return fail("coarsest_size must be at least 1");
+  if (pre_smoothing_sweeps < 0 || post_smoothing_sweeps < 0)
+    return Invalid(error, "smoothing sweeps must be >= 0");
+  if (coarsest_size < 1) return Invalid(error, "coarsest_size must be at least 1");
   return true;
 }
 

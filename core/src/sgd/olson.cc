@@ -11,6 +11,7 @@
 #include "loopbench/model/chi2.h"
 #include "loopbench/sgd/constraint_store.h"
 #include "loopbench/sgd/prefix_tree.h"
+#include "report/enum_names.h"
 #include "sgd_common.h"
 
 namespace loopbench {
@@ -116,27 +117,17 @@ class Olson : public sgd_internal::StateBase {
 
 }  // namespace
 
+constexpr internal::EnumNames<SgdOptions::State, 3> kStateNames{
+    {{SgdOptions::State::kIncremental, "incremental"},
+     {SgdOptions::State::kGlobal, "global"},
+     {SgdOptions::State::kRelative, "relative"}}};
+
 const char* ToString(SgdOptions::State state) {
-  switch (state) {
-    case SgdOptions::State::kIncremental:
-      return "incremental";
-    case SgdOptions::State::kGlobal:
-      return "global";
-    case SgdOptions::State::kRelative:
-      return "relative";
-  }
-  return "invalid";
+  return internal::NameOf(kStateNames, state, "invalid").data();  // the table's literals end in '\0'
 }
 
 bool ParseSgdState(const std::string& name, SgdOptions::State* state) {
-  for (SgdOptions::State s :
-       {SgdOptions::State::kIncremental, SgdOptions::State::kGlobal, SgdOptions::State::kRelative}) {
-    if (name == ToString(s)) {
-      *state = s;
-      return true;
-    }
-  }
-  return false;
+  return internal::ValueNamed(kStateNames, name, state);
 }
 
 bool SgdOptions::IsValid(std::string* error) const {

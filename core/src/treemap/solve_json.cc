@@ -4,20 +4,18 @@
 
 #include "loopbench/report/json_fields.h"
 #include "loopbench/treemap/solve.h"
+#include "report/enum_names.h"
 
 namespace loopbench {
 namespace {
 
-const char* ToString(TreemapSolveOptions::Marginalize m) {
-  switch (m) {
-    case TreemapSolveOptions::Marginalize::kYes:
-      return "yes";
-    case TreemapSolveOptions::Marginalize::kNo:
-      return "no";
-    case TreemapSolveOptions::Marginalize::kAuto:
-      break;
-  }
-  return "auto";
+constexpr internal::EnumNames<TreemapSolveOptions::Marginalize, 3> kMarginalizeNames{
+    {{TreemapSolveOptions::Marginalize::kYes, "yes"},
+     {TreemapSolveOptions::Marginalize::kNo, "no"},
+     {TreemapSolveOptions::Marginalize::kAuto, "auto"}}};
+
+std::string_view ToString(TreemapSolveOptions::Marginalize m) {
+  return internal::NameOf(kMarginalizeNames, m, "auto");
 }
 
 }  // namespace

@@ -19,17 +19,13 @@
 #include <vector>
 
 #include "loopbench/geometry/se2.h"
+#include "loopbench/geometry/segment.h"
 
 namespace loopbench {
 
 struct Colour {
   std::uint8_t r = 0, g = 0, b = 0, a = 255;
   friend bool operator==(const Colour&, const Colour&) = default;
-};
-
-struct Segment {
-  Vector2 a = Vector2::Zero();
-  Vector2 b = Vector2::Zero();
 };
 
 // A 2-D Gaussian's covariance, drawn as the ellipse {x : (x-c)^T cov^-1 (x-c) = sigma^2}.

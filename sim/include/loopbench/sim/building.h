@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "loopbench/geometry/segment.h"
 #include "loopbench/model/problem2d.h"
 
 namespace loopbench {
@@ -46,11 +47,6 @@ struct BuildingOptions {
   nlohmann::json ToJson() const;
 };
 
-struct BuildingSegment {
-  Vector2 a = Vector2::Zero();
-  Vector2 b = Vector2::Zero();
-};
-
 struct BuildingRect {
   Vector2 min = Vector2::Zero();
   Vector2 max = Vector2::Zero();
@@ -64,8 +60,8 @@ struct BuildingRoom {
 
 struct BuildingPlan {
   double width = 0, height = 0;
-  std::vector<BuildingSegment> walls;  // door gaps cut out
-  std::vector<BuildingSegment> doors;  // the gaps
+  std::vector<Segment> walls;  // door gaps cut out
+  std::vector<Segment> doors;  // the gaps
   std::vector<BuildingRoom> rooms;
   std::vector<BuildingRect> floors;  // non-overlapping: every room and corridor piece
   std::vector<Vector2> tour;         // corridor graph nodes in driving order (closed: last = first)
