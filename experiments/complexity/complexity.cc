@@ -210,35 +210,30 @@ std::string Run(const Options& o) {
     const EngineResult treemap = RunTreemap(spec, o.treemap);
     w["treemap"] = treemap.json;
 
-    EngineResult ekf;
-    if (!o.run_ekf) {
-      w["ekf"] = {{"skipped", "--no-ekf"}};
-    } else if (!ekf_skip.empty()) {
-      w["ekf"] = {{"skipped", ekf_skip}};
-    } else if (n > o.ekf.max_landmarks) {
-      ekf_skip = "n > max_landmarks = " + std::to_string(o.ekf.max_landmarks);
-      w["ekf"] = {{"skipped", ekf_skip}};
-    } else {
-      experiments::Progress("complexity", spec.Id() + ": ekf");
-      ekf = RunEkf(spec, o.ekf);
-      w["ekf"] = ekf.json;
-      if (!ekf.complete) ekf_skip = "the EKF hit its budget on " + spec.Id();
-    }
-
-    EngineResult cekf;
-    if (!o.run_cekf) {
-      w["cekf"] = {{"skipped", "--no-cekf"}};
-    } else if (!cekf_skip.empty()) {
-      w["cekf"] = {{"skipped", cekf_skip}};
-    } else if (n > o.cekf.max_landmarks) {
-      cekf_skip = "n > max_landmarks = " + std::to_string(o.cekf.max_landmarks);
-      w["cekf"] = {{"skipped", cekf_skip}};
-    } else {
-      experiments::Progress("complexity", spec.Id() + ": cekf");
-      cekf = RunCekf(spec, o.cekf);
-      w["cekf"] = cekf.json;
-      if (!cekf.complete) cekf_skip = "the CEKF hit its budget on " + spec.Id();
-    }
+    // A filter runs until a world is too large for it or it hits its budget; the larger worlds then say why
+    // it was skipped.
+    auto run_filter = [&](const char* name, const char* label, bool run, int max_landmarks, std::string* skip,
+                          auto&& runner) {
+      EngineResult r;
+      if (!run) {
+        w[name] = {{"skipped", std::string("--no-") + name}};
+      } else if (!skip->empty()) {
+        w[name] = {{"skipped", *skip}};
+      } else if (n > max_landmarks) {
+        *skip = "n > max_landmarks = " + std::to_string(max_landmarks);
+        w[name] = {{"skipped", *skip}};
+      } else {
+        experiments::Progress("complexity", spec.Id() + ": " + name);
+        r = runner();
+        w[name] = r.json;
+        if (!r.complete) *skip = std::string("the ") + label + " hit its budget on " + spec.Id();
+      }
+      return r;
+    };
+    const EngineResult ekf = run_filter("ekf", "EKF", o.run_ekf, o.ekf.max_landmarks, &ekf_skip,
+                                        [&] { return RunEkf(spec, o.ekf); });
+    const EngineResult cekf = run_filter("cekf", "CEKF", o.run_cekf, o.cekf.max_landmarks, &cekf_skip,
+                                         [&] { return RunCekf(spec, o.cekf); });
     // The CEKF's map after its final global update is the EKF's (tests/cekf_test.cc): rounding only.
     if (ekf.complete && cekf.complete)
       w["cekf"]["map_difference_to_ekf"] = MapDifference(cekf.landmarks, ekf.landmarks);
