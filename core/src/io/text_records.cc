@@ -115,10 +115,10 @@ T ParseNumber(const Record& record, std::size_t i, const char* what, const char*
   const std::string_view text = StripPlus(token);
   T value{};
   const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec == std::errc() && ptr == text.data() + text.size()) return value;
   const std::string quoted = ValueLabel(record, i, what) + " '" + std::string(token) + "' is ";
   if (ec == std::errc::result_out_of_range) record.Fail(quoted + "out of " + range);
-  if (ec != std::errc() || ptr != text.data() + text.size()) record.Fail(quoted + "not " + kind);
-  return value;
+  record.Fail(quoted + "not " + kind);
 }
 
 }  // namespace
