@@ -9,17 +9,12 @@
 
 #include "harness.h"
 #include "loopbench/io/format.h"
-#include "loopbench/io/g2o.h"
-#include "loopbench/io/isam.h"
-#include "loopbench/io/toro.h"
 #include "loopbench/model/chi2.h"
 #include "loopbench/model/input_error.h"
 
 namespace loopbench::fuzz {
 namespace {
 
-using Reader = Problem2D (*)(std::istream&, const std::string&, const ReadOptions&, ReadSummary*);
-using Writer = void (*)(const Problem2D&, std::ostream&);
 
 std::string Text(const std::uint8_t* data, std::size_t size) {
   return std::string(reinterpret_cast<const char*>(data), size);
@@ -29,14 +24,14 @@ void Expect(bool ok, const std::string& what) {
   if (!ok) throw HarnessFailure(what);
 }
 
-// Reads `text`; when it reads, writes it with `write` and, with `reread`, reads that back: the same
+// Reads `text` in `format`; when it reads, writes it in the same format and, with `reread`, reads that back: the same
 // vertices, edges and chi2. Writers may refuse a problem their format cannot hold (InputError).
-void ReadWriteRead(Reader read, Writer write, bool reread, const std::string& name, const std::string& text) {
+void ReadWriteRead(FileFormat format, bool reread, const std::string& name, const std::string& text) {
   Problem2D problem;
   try {
     std::istringstream in(text);
     ReadSummary summary;
-    problem = read(in, name, ReadOptions{}, &summary);
+    problem = ReadProblem(in, name, format, ReadOptions{}, &summary);
   } catch (const InputError&) {
     return;
   }
@@ -44,13 +39,13 @@ void ReadWriteRead(Reader read, Writer write, bool reread, const std::string& na
   Expect(std::isfinite(chi2), "a problem read with a non-finite chi2");
   std::ostringstream out;
   try {
-    write(problem, out);
+    WriteProblem(problem, out, format);
   } catch (const InputError&) {
     return;
   }
   if (!reread) return;
   std::istringstream again(out.str());
-  const Problem2D back = read(again, name + " (written back)", ReadOptions{}, nullptr);
+  const Problem2D back = ReadProblem(again, name + " (written back)", format);
   Expect(back.poses.size() == problem.poses.size() && back.points.size() == problem.points.size(),
          "written back with other vertices");
   Expect(back.edges.size() == problem.edges.size() && back.observations.size() == problem.observations.size(),
@@ -61,16 +56,16 @@ void ReadWriteRead(Reader read, Writer write, bool reread, const std::string& na
 }  // namespace
 
 void FuzzG2o(const std::uint8_t* data, std::size_t size) {
-  ReadWriteRead(ReadG2o, WriteG2o, true, "fuzz.g2o", Text(data, size));
+  ReadWriteRead(FileFormat::kG2o, true, "fuzz.g2o", Text(data, size));
 }
 
 void FuzzToro(const std::uint8_t* data, std::size_t size) {
-  ReadWriteRead(ReadToro, WriteToro, true, "fuzz.graph", Text(data, size));
+  ReadWriteRead(FileFormat::kToro, true, "fuzz.graph", Text(data, size));
 }
 
 // iSAM keeps no vertex estimates, so what is written back starts elsewhere: written, not reread.
 void FuzzIsam(const std::uint8_t* data, std::size_t size) {
-  ReadWriteRead(ReadIsam, WriteIsam, false, "fuzz.isam", Text(data, size));
+  ReadWriteRead(FileFormat::kIsam, false, "fuzz.isam", Text(data, size));
 }
 
 void FuzzFormat(const std::uint8_t* data, std::size_t size) {

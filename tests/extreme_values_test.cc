@@ -10,17 +10,23 @@
 #include <stdexcept>
 #include <string>
 
+#include "loopbench/io/format.h"
 #include "loopbench/engine/registry.h"
 #include "loopbench/geometry/se2.h"
 #include "loopbench/gn/gauss_newton.h"
 #include "loopbench/io/g2o.h"
-#include "loopbench/io/isam.h"
-#include "loopbench/io/toro.h"
 #include "loopbench/model/chi2.h"
 #include "loopbench/model/input_error.h"
 
 namespace loopbench {
 namespace {
+
+// ReadProblem in one format, called as the per-format readers are.
+auto Reader(FileFormat format) {
+  return [format](std::istream& in, const std::string& name, const ReadOptions& options, ReadSummary* summary) {
+    return ReadProblem(in, name, format, options, summary);
+  };
+}
 
 // The InputError a reader throws on `text` ("" when it reads).
 template <typename Reader>
@@ -85,11 +91,11 @@ TEST(ExtremeValues, TotalThatOverflowsIsRejectedWhereItDoes) {
 
 TEST(ExtremeValues, EveryFormatChecksItsOwnEstimate) {
   EXPECT_EQ(
-      ReadError(ReadToro, "m.graph", "VERTEX2 0 0 0 0\nVERTEX2 1 1 0 0\nEDGE2 0 1 1e300 0 0 1 0 1 1 0 0\n")
+      ReadError(Reader(FileFormat::kToro), "m.graph", "VERTEX2 0 0 0 0\nVERTEX2 1 1 0 0\nEDGE2 0 1 1e300 0 0 1 0 1 1 0 0\n")
           .line(),
       3);
   // iSAM's estimate is its odometry: a huge odometry step is satisfied, a huge loop closure is not.
-  EXPECT_EQ(ReadError(ReadIsam, "m.isam",
+  EXPECT_EQ(ReadError(Reader(FileFormat::kIsam), "m.isam",
                       "ODOMETRY 0 1 1 0 0 1 0 0 1 0 1\nODOMETRY 1 2 1 0 0 1 0 0 1 0 1\n"
                       "EDGE2 0 2 1e300 0 0 1 0 0 1 0 1\n")
                 .line(),

@@ -1,4 +1,4 @@
-#include "loopbench/io/isam.h"
+#include "loopbench/io/format.h"
 
 #include <gtest/gtest.h>
 
@@ -21,13 +21,13 @@ namespace {
 
 Problem2D Read(const std::string& text, const ReadOptions& options = {}, ReadSummary* summary = nullptr) {
   std::istringstream in(text);
-  return ReadIsam(in, "test.isam", options, summary);
+  return ReadProblem(in, "test.isam", FileFormat::kIsam, options, summary);
 }
 
 std::string ReadError(const std::string& text, const ReadOptions& options = {}) {
   std::istringstream in(text);
   try {
-    ReadIsam(in, "bad.isam", options);
+    ReadProblem(in, "bad.isam", FileFormat::kIsam, options);
   } catch (const InputError& e) {
     return e.what();
   }
@@ -187,7 +187,7 @@ TEST(IsamWriter, RoundTripKeepsTheGraph) {
       "EDGE_SE2_XY 2 3 0 1 3 -0.4 0.5\n");
   const Problem2D original = ReadG2o(in, "original.g2o");
   std::stringstream text;
-  WriteIsam(original, text);
+  WriteProblem(original, text, FileFormat::kIsam);
   const std::string written = text.str();
   EXPECT_EQ(written.rfind("ODOMETRY 0 1 1 0 0.25 ", 0), 0u) << written;
   EXPECT_TRUE(Contains(written, "\nODOMETRY 2 1 -1 0.1 0 "));
@@ -219,8 +219,8 @@ TEST(IsamWriter, RoundTripKeepsTheGraph) {
 TEST(IsamWriter, FileRoundTrip) {
   const Problem2D original = Read("ODOMETRY 0 1 1 0 0.5 1 2 3 4 5 6\nLANDMARK 1 0 2 0.5 2 1 3\n");
   const std::string path = ::testing::TempDir() + "isam_writer_round_trip.isam";
-  WriteIsamFile(original, path);
-  const Problem2D back = ReadIsamFile(path);
+  WriteProblemFile(original, path, FileFormat::kIsam);
+  const Problem2D back = ReadProblemFile(path, FileFormat::kIsam);
   EXPECT_LT((back.edges[0].information - original.edges[0].information).cwiseAbs().maxCoeff(), 1e-12);
   EXPECT_LT((back.observations[0].information - original.observations[0].information).cwiseAbs().maxCoeff(),
             1e-12);

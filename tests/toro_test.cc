@@ -1,4 +1,4 @@
-#include "loopbench/io/toro.h"
+#include "loopbench/io/format.h"
 
 #include <gtest/gtest.h>
 
@@ -25,13 +25,13 @@ std::uint64_t Bits(double v) { return std::bit_cast<std::uint64_t>(v); }
 
 Problem2D Read(const std::string& text, const ReadOptions& options = {}, ReadSummary* summary = nullptr) {
   std::istringstream in(text);
-  return ReadToro(in, "test.graph", options, summary);
+  return ReadProblem(in, "test.graph", FileFormat::kToro, options, summary);
 }
 
 std::string ReadError(const std::string& text, const ReadOptions& options = {}) {
   std::istringstream in(text);
   try {
-    ReadToro(in, "bad.graph", options);
+    ReadProblem(in, "bad.graph", FileFormat::kToro, options);
   } catch (const InputError& e) {
     return e.what();
   }
@@ -210,7 +210,7 @@ TEST(ToroReader, RejectsGraphErrors) {
 TEST(ToroWriter, RoundTripIsBitExact) {
   const Problem2D original = AwkwardPoseGraph();
   std::stringstream text;
-  WriteToro(original, text);
+  WriteProblem(original, text, FileFormat::kToro);
   const Problem2D back = Read(text.str());
   ExpectSamePoseGraph(original, back);
   EXPECT_EQ(back.poses[0].id, 5);  // problem order
@@ -220,15 +220,15 @@ TEST(ToroWriter, RoundTripIsBitExact) {
 TEST(ToroWriter, WritesInformationInToroOrder) {
   const Problem2D p = Read("VERTEX2 0 0 0 0\nVERTEX2 1 1 0 0\nEDGE2 0 1 1 0 0 2 0.3 5 9 0.1 -0.2\n");
   std::ostringstream out;
-  WriteToro(p, out);
+  WriteProblem(p, out, FileFormat::kToro);
   EXPECT_EQ(out.str(), "VERTEX2 0 0 0 0\nVERTEX2 1 1 0 0\nEDGE2 0 1 1 0 0 2 0.3 5 9 0.1 -0.2\n");
 }
 
 TEST(ToroWriter, FileRoundTrip) {
   const Problem2D original = AwkwardPoseGraph();
   const std::string path = ::testing::TempDir() + "toro_writer_round_trip.graph";
-  WriteToroFile(original, path);
-  ExpectSamePoseGraph(original, ReadToroFile(path));
+  WriteProblemFile(original, path, FileFormat::kToro);
+  ExpectSamePoseGraph(original, ReadProblemFile(path, FileFormat::kToro));
 }
 
 TEST(ToroWriter, G2oToToroToG2oKeepsTheGraph) {
@@ -242,7 +242,7 @@ TEST(ToroWriter, G2oToToroToG2oKeepsTheGraph) {
   std::istringstream in(g2o_text);
   const Problem2D from_g2o = ReadG2o(in, "original.g2o");
   std::stringstream toro;
-  WriteToro(from_g2o, toro);
+  WriteProblem(from_g2o, toro, FileFormat::kToro);
   const Problem2D via_toro = Read(toro.str());
   ExpectSamePoseGraph(from_g2o, via_toro);
   std::ostringstream g2o_again;
@@ -255,7 +255,7 @@ TEST(ToroWriter, RejectsLandmarks) {
   const Problem2D with_point = ReadG2o(in, "points.g2o");
   std::ostringstream out;
   try {
-    WriteToro(with_point, out);
+    WriteProblem(with_point, out, FileFormat::kToro);
     FAIL() << "no InputError";
   } catch (const InputError& e) {
     EXPECT_TRUE(Contains(e.what(), "points.g2o: cannot write TORO"));

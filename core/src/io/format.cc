@@ -1,12 +1,14 @@
 #include "loopbench/io/format.h"
 
 #include <filesystem>
+#include <fstream>
+#include <ostream>
+#include <stdexcept>
 #include <string>
 
 #include "io/text_records.h"
+#include "io/toro_isam.h"
 #include "loopbench/io/g2o.h"
-#include "loopbench/io/isam.h"
-#include "loopbench/io/toro.h"
 #include "loopbench/model/input_error.h"
 #include "report/enum_names.h"
 
@@ -95,32 +97,39 @@ FileFormat DetectFileFormat(const std::string& path) {
   throw InputError(path, 0, "cannot detect the file format: the file has no records");
 }
 
-Problem2D ReadProblemFile(const std::string& path, FileFormat format, const ReadOptions& options,
-                          ReadSummary* summary) {
+Problem2D ReadProblem(std::istream& in, const std::string& name, FileFormat format, const ReadOptions& options,
+                      ReadSummary* summary) {
   switch (format) {
     case FileFormat::kG2o:
-      return ReadG2oFile(path, options, summary);
+      return ReadG2o(in, name, options, summary);
     case FileFormat::kToro:
-      return ReadToroFile(path, options, summary);
+      return internal::ReadToro(in, name, options, summary);
     case FileFormat::kIsam:
-      return ReadIsamFile(path, options, summary);
+      return internal::ReadIsam(in, name, options, summary);
   }
-  throw InputError(path, 0, "unknown file format");
+  throw InputError(name, 0, "unknown file format");
+}
+
+void WriteProblem(const Problem2D& problem, std::ostream& out, FileFormat format) {
+  switch (format) {
+    case FileFormat::kG2o:
+      return WriteG2o(problem, out);
+    case FileFormat::kToro:
+      return internal::WriteToro(problem, out);
+    case FileFormat::kIsam:
+      return internal::WriteIsam(problem, out);
+  }
+  throw std::invalid_argument("WriteProblem: unknown file format");
+}
+
+Problem2D ReadProblemFile(const std::string& path, FileFormat format, const ReadOptions& options,
+                          ReadSummary* summary) {
+  std::ifstream in = internal::OpenInputFile(path);
+  return ReadProblem(in, path, format, options, summary);
 }
 
 void WriteProblemFile(const Problem2D& problem, const std::string& path, FileFormat format) {
-  switch (format) {
-    case FileFormat::kG2o:
-      WriteG2oFile(problem, path);
-      return;
-    case FileFormat::kToro:
-      WriteToroFile(problem, path);
-      return;
-    case FileFormat::kIsam:
-      WriteIsamFile(problem, path);
-      return;
-  }
-  throw InputError(path, 0, "unknown file format");
+  internal::WriteOutputFile(path, [&](std::ostream& out) { WriteProblem(problem, out, format); });
 }
 
 }  // namespace loopbench

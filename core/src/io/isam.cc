@@ -1,4 +1,4 @@
-#include "loopbench/io/isam.h"
+#include "io/toro_isam.h"
 
 #include <Eigen/Cholesky>
 #include <istream>
@@ -49,7 +49,7 @@ Eigen::Matrix<double, N, N> SqrtOf(const Eigen::Matrix<double, N, N>& informatio
 
 }  // namespace
 
-Problem2D ReadIsam(std::istream& in, const std::string& name, const ReadOptions& options,
+Problem2D internal::ReadIsam(std::istream& in, const std::string& name, const ReadOptions& options,
                    ReadSummary* summary) {
   Problem2DBuilder builder =
       internal::ReadRecords(in, name, kIsamPunctuation, summary,
@@ -73,12 +73,8 @@ Problem2D ReadIsam(std::istream& in, const std::string& name, const ReadOptions&
   return problem;
 }
 
-Problem2D ReadIsamFile(const std::string& path, const ReadOptions& options, ReadSummary* summary) {
-  std::ifstream in = internal::OpenInputFile(path);
-  return ReadIsam(in, path, options, summary);
-}
 
-void WriteIsam(const Problem2D& problem, std::ostream& out) {
+void internal::WriteIsam(const Problem2D& problem, std::ostream& out) {
   const std::vector<bool> odometry = problem.OdometryMask();
   for (std::size_t e = 0; e < problem.edges.size(); ++e) {
     const PoseEdge& edge = problem.edges[e];
@@ -90,10 +86,6 @@ void WriteIsam(const Problem2D& problem, std::ostream& out) {
   for (const Observation& obs : problem.observations) {
     internal::WriteObservation(out, "LANDMARK", problem, obs, SqrtOf<2>(obs.information, problem, obs.line));
   }
-}
-
-void WriteIsamFile(const Problem2D& problem, const std::string& path) {
-  internal::WriteOutputFile(path, [&problem](std::ostream& out) { WriteIsam(problem, out); });
 }
 
 }  // namespace loopbench

@@ -1,4 +1,4 @@
-#include "loopbench/io/toro.h"
+#include "io/toro_isam.h"
 
 #include <istream>
 #include <ostream>
@@ -32,7 +32,7 @@ Matrix3 ToroInformation(const Record& r, std::size_t first) {
 
 }  // namespace
 
-Problem2D ReadToro(std::istream& in, const std::string& name, const ReadOptions& options,
+Problem2D internal::ReadToro(std::istream& in, const std::string& name, const ReadOptions& options,
                    ReadSummary* summary) {
   Problem2DBuilder builder = internal::ReadRecords(
       in, name, {}, summary, [&options](const Record& r, Problem2DBuilder& b, ReadSummary& seen) {
@@ -55,12 +55,8 @@ Problem2D ReadToro(std::istream& in, const std::string& name, const ReadOptions&
   return problem;
 }
 
-Problem2D ReadToroFile(const std::string& path, const ReadOptions& options, ReadSummary* summary) {
-  std::ifstream in = internal::OpenInputFile(path);
-  return ReadToro(in, path, options, summary);
-}
 
-void WriteToro(const Problem2D& problem, std::ostream& out) {
+void internal::WriteToro(const Problem2D& problem, std::ostream& out) {
   if (!problem.points.empty()) {
     throw InputError(problem.source, 0,
                      "cannot write TORO: the problem has " + std::to_string(problem.points.size()) +
@@ -73,10 +69,6 @@ void WriteToro(const Problem2D& problem, std::ostream& out) {
     out << ' ' << FormatDouble(I(0, 0)) << ' ' << FormatDouble(I(0, 1)) << ' ' << FormatDouble(I(1, 1)) << ' '
         << FormatDouble(I(2, 2)) << ' ' << FormatDouble(I(0, 2)) << ' ' << FormatDouble(I(1, 2)) << '\n';
   }
-}
-
-void WriteToroFile(const Problem2D& problem, const std::string& path) {
-  internal::WriteOutputFile(path, [&problem](std::ostream& out) { WriteToro(problem, out); });
 }
 
 }  // namespace loopbench
