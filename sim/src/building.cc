@@ -85,8 +85,8 @@ std::vector<Vector2> PlaceMarkers(const BuildingPlan& plan, const BuildingOption
 }  // namespace
 
 bool BuildingOptions::IsValid(std::string* error) const {
-  auto positive = [](double v) { return std::isfinite(v) && v > 0; };
-  if (!(positive(step_length) && step_length <= 1.0))
+  using sim_internal::Positive;
+  if (!(Positive(step_length) && step_length <= 1.0))
     return Invalid(error, "step_length must be in (0, 1] m");
   if (!(room_penetration >= 0 && room_loop_side > 0 && room_penetration + room_loop_side <= 4.5))
     return Invalid(error, "room_penetration + room_loop_side must fit in a room (<= 4.5 m), side > 0");
@@ -101,15 +101,10 @@ bool BuildingOptions::IsValid(std::string* error) const {
   if (!(landmark_margin >= 0 && landmark_margin < 0.9))
     return Invalid(error, "landmark_margin must be in [0, 0.9) m");
   if (min_observations < 1) return Invalid(error, "min_observations must be at least 1");
-  if (!(positive(sensor_range) && sensor_range <= 50))
-    return Invalid(error, "sensor_range must be in (0, 50] m");
-  if (!(sensor_fov_degrees > 0 && sensor_fov_degrees <= 360))
-    return Invalid(error, "sensor_fov_degrees must be in (0, 360]");
-  if (!(positive(sigma_along) && positive(sigma_across)))
+  if (!(Positive(sigma_along) && Positive(sigma_across)))
     return Invalid(error, "observation sigmas must be positive");
-  if (!(positive(odometry_sigma) && positive(robot_radius)))
-    return Invalid(error, "odometry sigma and radius must be positive");
-  return true;
+  return sim_internal::ValidSensorAndRobot(sensor_range, 50, sensor_fov_degrees, odometry_sigma, robot_radius,
+                                           error);
 }
 
 LOOPBENCH_JSON_FIELDS(BuildingOptions, seed, step_length, corridors_first, room_penetration, room_loop_side,

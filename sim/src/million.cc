@@ -11,28 +11,24 @@
 #include "loopbench/model/invalid.h"
 #include "loopbench/report/json_fields.h"
 #include "million_internal.h"
+#include "sim_common.h"
 
 namespace loopbench {
 
 bool MillionOptions::IsValid(std::string* error) const {
-  auto positive = [](double v) { return std::isfinite(v) && v > 0; };
+  using sim_internal::Positive;
   if (towers < 1 || towers > 64) return Invalid(error, "towers must be in [1, 64]");
   if (stories < 1 || stories > 1000) return Invalid(error, "stories must be in [1, 1000]");
   if (static_cast<long long>(towers) * stories > 4000)
     return Invalid(error, "towers * stories must be at most 4000 (landmark ids are 32-bit)");
-  if (!(positive(sensor_range) && sensor_range <= 10))
-    return Invalid(error, "sensor_range must be in (0, 10] m");
-  if (!(sensor_fov_degrees > 0 && sensor_fov_degrees <= 360))
-    return Invalid(error, "sensor_fov_degrees must be in (0, 360]");
-  if (!(positive(sigma_bearing_degrees) && positive(sigma_range_fraction)))
+  if (!(Positive(sigma_bearing_degrees) && Positive(sigma_range_fraction)))
     return Invalid(error, "sigma_bearing_degrees and sigma_range_fraction must be positive");
-  if (!(positive(odometry_sigma) && positive(robot_radius)))
-    return Invalid(error, "odometry_sigma and robot_radius must be positive");
-  if (!(positive(elevator_sigma_xy) && positive(elevator_sigma_theta)))
+  if (!(Positive(elevator_sigma_xy) && Positive(elevator_sigma_theta)))
     return Invalid(error, "elevator_sigma_xy and elevator_sigma_theta must be positive");
   if (!(step_length >= 0.05 && step_length <= 1.0))
     return Invalid(error, "step_length must be in [0.05, 1] m");
-  return true;
+  return sim_internal::ValidSensorAndRobot(sensor_range, 10, sensor_fov_degrees, odometry_sigma, robot_radius,
+                                           error);
 }
 
 LOOPBENCH_JSON_FIELDS(MillionOptions, seed, towers, stories, sensor_range, sensor_fov_degrees,

@@ -3,8 +3,25 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <sstream>
+
+#include "loopbench/model/invalid.h"
 
 namespace loopbench::sim_internal {
+
+bool ValidSensorAndRobot(double sensor_range, double max_range, double sensor_fov_degrees,
+                         double odometry_sigma, double robot_radius, std::string* error) {
+  if (!(Positive(sensor_range) && sensor_range <= max_range)) {
+    std::ostringstream why;
+    why << "sensor_range must be in (0, " << max_range << "] m";
+    return Invalid(error, why.str());
+  }
+  if (!(sensor_fov_degrees > 0 && sensor_fov_degrees <= 360))
+    return Invalid(error, "sensor_fov_degrees must be in (0, 360]");
+  if (!(Positive(odometry_sigma) && Positive(robot_radius)))
+    return Invalid(error, "odometry_sigma and robot_radius must be positive");
+  return true;
+}
 
 std::vector<PathVertex> RoundCorners(const std::vector<Vector2>& w, double radius) {
   std::vector<PathVertex> out;

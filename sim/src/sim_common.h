@@ -3,7 +3,9 @@
 // Helpers shared by the simulated worlds (building.cc, million*.cc): path rounding and sampling, the
 // docs/treemap.md §2 odometry covariance, segment intersection and interval sets for floor plans.
 
+#include <cmath>
 #include <map>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -13,6 +15,13 @@
 namespace loopbench::sim_internal {
 
 inline double Cross(const Vector2& a, const Vector2& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+inline bool Positive(double v) { return std::isfinite(v) && v > 0; }
+
+// The checks the two floor-plan worlds share, for their IsValid: sensor_range in (0, max_range] m,
+// sensor_fov_degrees in (0, 360], odometry_sigma and robot_radius positive.
+bool ValidSensorAndRobot(double sensor_range, double max_range, double sensor_fov_degrees,
+                         double odometry_sigma, double robot_radius, std::string* error);
 
 struct PathVertex {
   Vector2 p;

@@ -26,6 +26,14 @@ Matrix UpperCholesky(const Matrix& information) {
 
 SE2 PoseFromBlock(const double* x) { return SE2(x[0], x[1], x[2]); }
 
+// The error of each kind of measurement at the two parameter blocks.
+Vector3 ErrorOf(double const* const* blocks, const SE2& z, Matrix3* J_e_xi, Matrix3* J_e_xj) {
+  return PoseEdgeError(PoseFromBlock(blocks[0]), PoseFromBlock(blocks[1]), z, J_e_xi, J_e_xj);
+}
+Vector2 ErrorOf(double const* const* blocks, const Vector2& z, Matrix23* J_e_x, Matrix2* J_e_l) {
+  return ObservationError(PoseFromBlock(blocks[0]), Eigen::Map<const Vector2>(blocks[1]), z, J_e_x, J_e_l);
+}
+
 // r = U e, and J_r_k = U J_e_k (row-major) for each of the two blocks whose Jacobian Ceres asks for.
 template <int R, int A, int B>
 void Whiten(const Eigen::Matrix<double, R, R>& U, const Eigen::Matrix<double, R, 1>& e,
@@ -49,34 +57,26 @@ void Whiten(const Eigen::Matrix<double, R, R>& U, const Eigen::Matrix<double, R,
 Matrix3 SqrtInformation(const Matrix3& information) { return UpperCholesky(information); }
 Matrix2 SqrtInformation(const Matrix2& information) { return UpperCholesky(information); }
 
-PoseEdgeCostFunction::PoseEdgeCostFunction(const SE2& measurement, const Matrix3& information)
+template <int R, int A, int B, typename Measurement>
+WhitenedCostFunction<R, A, B, Measurement>::WhitenedCostFunction(const Measurement& measurement,
+                                                                 const Information& information)
     : measurement_(measurement), sqrt_information_(SqrtInformation(information)) {}
 
-bool PoseEdgeCostFunction::Evaluate(double const* const* parameters, double* residuals,
-                                    double** jacobians) const {
-  const bool want_i = jacobians != nullptr && jacobians[0] != nullptr;
-  const bool want_j = jacobians != nullptr && jacobians[1] != nullptr;
-  Matrix3 J_e_xi, J_e_xj;
-  const Vector3 e = PoseEdgeError(PoseFromBlock(parameters[0]), PoseFromBlock(parameters[1]), measurement_,
-                                  want_i ? &J_e_xi : nullptr, want_j ? &J_e_xj : nullptr);
-  Whiten(sqrt_information_, e, J_e_xi, J_e_xj, residuals, jacobians);
+template <int R, int A, int B, typename Measurement>
+bool WhitenedCostFunction<R, A, B, Measurement>::Evaluate(double const* const* parameters, double* residuals,
+                                                          double** jacobians) const {
+  Eigen::Matrix<double, R, A> J_e_a;
+  Eigen::Matrix<double, R, B> J_e_b;
+  const bool want_a = jacobians != nullptr && jacobians[0] != nullptr;
+  const bool want_b = jacobians != nullptr && jacobians[1] != nullptr;
+  const Eigen::Matrix<double, R, 1> e =
+      ErrorOf(parameters, measurement_, want_a ? &J_e_a : nullptr, want_b ? &J_e_b : nullptr);
+  Whiten(sqrt_information_, e, J_e_a, J_e_b, residuals, jacobians);
   return true;
 }
 
-ObservationCostFunction::ObservationCostFunction(const Vector2& measurement, const Matrix2& information)
-    : measurement_(measurement), sqrt_information_(SqrtInformation(information)) {}
-
-bool ObservationCostFunction::Evaluate(double const* const* parameters, double* residuals,
-                                       double** jacobians) const {
-  const bool want_x = jacobians != nullptr && jacobians[0] != nullptr;
-  const bool want_l = jacobians != nullptr && jacobians[1] != nullptr;
-  Matrix23 J_e_xi;
-  Matrix2 J_e_l;
-  const Vector2 e = ObservationError(PoseFromBlock(parameters[0]), Eigen::Map<const Vector2>(parameters[1]),
-                                     measurement_, want_x ? &J_e_xi : nullptr, want_l ? &J_e_l : nullptr);
-  Whiten(sqrt_information_, e, J_e_xi, J_e_l, residuals, jacobians);
-  return true;
-}
+template class WhitenedCostFunction<3, 3, 3, SE2>;
+template class WhitenedCostFunction<2, 3, 2, Vector2>;
 
 // Plus(x, d) = (x + d_x, y + d_y, wrap(theta + d_theta)); d Plus / d d at d = 0 is the identity.
 bool PoseManifold::Plus(const double* x, const double* delta, double* x_plus_delta) const {

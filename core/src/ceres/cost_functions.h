@@ -25,33 +25,26 @@ namespace loopbench::internal {
 Matrix3 SqrtInformation(const Matrix3& information);
 Matrix2 SqrtInformation(const Matrix2& information);
 
-// Relative-pose constraint between pose blocks (x_i, y_i, theta_i) and (x_j, y_j, theta_j):
-// r = U e with e = PoseEdgeError(X_i, X_j, Z) (model/residuals.h).
-class PoseEdgeCostFunction final : public ceres::SizedCostFunction<3, 3, 3> {
+// r = U e over two parameter blocks of A and B doubles, e and its Jacobians given by the error of the
+// measurement's kind (model/residuals.h):
+//   PoseEdgeCostFunction: e = PoseEdgeError(X_i, X_j, Z) between pose blocks (x, y, theta);
+//   ObservationCostFunction: e = ObservationError(X_i, l, z) between a pose block and a point block (x, y).
+// Throws std::invalid_argument unless the information is symmetric positive-definite.
+template <int R, int A, int B, typename Measurement>
+class WhitenedCostFunction final : public ceres::SizedCostFunction<R, A, B> {
  public:
-  PoseEdgeCostFunction(const SE2& measurement, const Matrix3& information);
+  using Information = Eigen::Matrix<double, R, R>;
+  WhitenedCostFunction(const Measurement& measurement, const Information& information);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
-  const Matrix3& sqrt_information() const { return sqrt_information_; }
+  const Information& sqrt_information() const { return sqrt_information_; }
 
  private:
-  SE2 measurement_;
-  Matrix3 sqrt_information_;
+  Measurement measurement_;
+  Information sqrt_information_;
 };
-
-// Pose-to-landmark observation between a pose block (x, y, theta) and a point block (x, y):
-// r = U e with e = ObservationError(X_i, l, z) (model/residuals.h).
-class ObservationCostFunction final : public ceres::SizedCostFunction<2, 3, 2> {
- public:
-  ObservationCostFunction(const Vector2& measurement, const Matrix2& information);
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
-
-  const Matrix2& sqrt_information() const { return sqrt_information_; }
-
- private:
-  Vector2 measurement_;
-  Matrix2 sqrt_information_;
-};
+using PoseEdgeCostFunction = WhitenedCostFunction<3, 3, 3, SE2>;
+using ObservationCostFunction = WhitenedCostFunction<2, 3, 2, Vector2>;
 
 // A pose (x, y, theta) with additive updates: Plus(x, d) = x + d and Minus(y, x) = y - x, theta wrapped by
 // NormalizeAngle in both. Ambient and tangent size 3; both Jacobians are the identity.

@@ -158,27 +158,32 @@ double NormalEquations::AddTerm(const Slot& s, const Eigen::Matrix<double, R, 1>
   return e.dot(We);
 }
 
+template <int R, int A, int B, typename Term, typename Linearize>
+void NormalEquations::AddTerms(const std::vector<Term>& terms, const std::vector<Slot>& slots,
+                               Linearize linearize, double* chi2, std::vector<double>* g,
+                               double* values) const {
+  Eigen::Matrix<double, R, A> J_a;
+  Eigen::Matrix<double, R, B> J_b;
+  for (size_t k = 0; k < terms.size(); ++k) {
+    const Eigen::Matrix<double, R, 1> e = linearize(terms[k], &J_a, &J_b);
+    *chi2 += AddTerm(slots[k], e, terms[k].information, J_a, J_b, g, values);
+  }
+}
+
 double NormalEquations::Assemble(const Problem2D& problem, double* values, std::vector<double>* g) const {
   std::fill_n(values, row_index_.size(), 0.0);
   g->assign(size_, 0.0);
+  const auto edge_error = [&problem](const PoseEdge& edge, Matrix3* J_e_xi, Matrix3* J_e_xj) {
+    return gn::LinearizePoseEdge(problem.poses[edge.from].estimate, problem.poses[edge.to].estimate,
+                                 edge.measurement, J_e_xi, J_e_xj);
+  };
+  const auto observation_error = [&problem](const Observation& obs, Matrix23* J_e_x, Matrix2* J_e_l) {
+    return gn::LinearizeObservation(problem.poses[obs.pose].estimate, problem.points[obs.point].estimate,
+                                    obs.measurement, J_e_x, J_e_l);
+  };
   double chi2 = 0.0;
-  Matrix3 J_e_xi, J_e_xj;
-  for (size_t k = 0; k < problem.edges.size(); ++k) {
-    const PoseEdge& edge = problem.edges[k];
-    const Vector3 e =
-        gn::LinearizePoseEdge(problem.poses[edge.from].estimate, problem.poses[edge.to].estimate,
-                              edge.measurement, &J_e_xi, &J_e_xj);
-    chi2 += AddTerm(edge_slots_[k], e, edge.information, J_e_xi, J_e_xj, g, values);
-  }
-  Matrix23 J_e_x;
-  Matrix2 J_e_l;
-  for (size_t k = 0; k < problem.observations.size(); ++k) {
-    const Observation& obs = problem.observations[k];
-    const Vector2 e =
-        gn::LinearizeObservation(problem.poses[obs.pose].estimate, problem.points[obs.point].estimate,
-                                 obs.measurement, &J_e_x, &J_e_l);
-    chi2 += AddTerm(observation_slots_[k], e, obs.information, J_e_x, J_e_l, g, values);
-  }
+  AddTerms<3, 3, 3>(problem.edges, edge_slots_, edge_error, &chi2, g, values);
+  AddTerms<2, 3, 2>(problem.observations, observation_slots_, observation_error, &chi2, g, values);
   return chi2;
 }
 

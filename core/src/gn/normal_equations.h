@@ -51,6 +51,11 @@ class NormalEquations {
   double AddTerm(const Slot& s, const Eigen::Matrix<double, R, 1>& e, const Eigen::Matrix<double, R, R>& W,
                  const Eigen::Matrix<double, R, A>& J_a, const Eigen::Matrix<double, R, B>& J_b,
                  std::vector<double>* g, double* values) const;
+  // AddTerm for every term (edge or observation) at its slot, linearize(term, &J_a, &J_b) giving its error;
+  // each e^T W e is added to *chi2 in turn.
+  template <int R, int A, int B, typename Term, typename Linearize>
+  void AddTerms(const std::vector<Term>& terms, const std::vector<Slot>& slots, Linearize linearize,
+                double* chi2, std::vector<double>* g, double* values) const;
   void AddOffDiagonal(int col_var, int col_size, int within, int rows, const double* block, int ld,
                       double* values) const;
 
