@@ -2,12 +2,23 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cstdint>
 #include <iostream>
 
 #include "commands.h"
 #include "loopbench/engine/registry.h"
 #include "loopbench/model/input_error.h"
 #include "loopbench/plots/renderer.h"
+
+using loopbench::cli::ConvertCommandOptions;
+using loopbench::cli::GenerateBuildingCommandOptions;
+using loopbench::cli::GenerateManhattanCommandOptions;
+using loopbench::cli::GenerateMillionCommandOptions;
+using loopbench::cli::GenerateSmallCommandOptions;
+using loopbench::cli::RenderCommandOptions;
+using loopbench::cli::SolveCommandOptions;
+using loopbench::cli::StatsCommandOptions;
+using loopbench::cli::VideoCommandOptions;
 
 namespace {
 
@@ -19,7 +30,7 @@ std::string JoinArgs(int argc, char** argv) {
 
 // Every engine-specific option given must be one the engine reads (engine/registry.h); Ceres' own options
 // also apply to --polish. Returns 0 or the exit code of a usage error.
-int CheckSolveOptions(const CLI::App& solve_cmd, const loopbench::cli::SolveCommandOptions& solve) {
+int CheckSolveOptions(const CLI::App& solve_cmd, const SolveCommandOptions& solve) {
   for (const char* option : {"--every", "--truth", "--plan"}) {
     if (option == std::string("--truth") && solve.quality) continue;  // --quality compares with it too
     if (solve_cmd.count(option) > 0 && solve.frames.empty()) {
@@ -43,6 +54,237 @@ int CheckSolveOptions(const CLI::App& solve_cmd, const loopbench::cli::SolveComm
   return 0;
 }
 
+// An option shown with its default in --help and checked by `check`.
+template <typename T>
+CLI::Option* Checked(CLI::App* cmd, const std::string& name, T& value, const std::string& help,
+                     const CLI::Validator& check) {
+  return cmd->add_option(name, value, help)->check(check)->capture_default_str();
+}
+
+// The options of every command that reads a graph file: its format (the option `format_flag`), --strict
+// and --quiet.
+void AddReadOptions(CLI::App* cmd, const std::string& format_flag, std::string* format, bool* strict,
+                    bool* quiet) {
+  Checked(cmd, format_flag, *format, "Input format (auto|g2o|toro|isam)",
+          CLI::IsMember({"auto", "g2o", "toro", "isam"}));
+  cmd->add_flag("--strict", *strict, "Unknown record tags are errors");
+  cmd->add_flag("--quiet", *quiet, "No warning about skipped records");
+}
+
+// The iterative engines' options (SGD, Gauss-Seidel, MLR; registry.h says which engine reads which, and
+// CheckSolveOptions enforces it).
+void AddIterativeOptions(CLI::App* solve_cmd, SolveCommandOptions* solve) {
+  Checked(solve_cmd, "--iterations", solve->iterations, "Iterative engines: passes, sweeps or cycles",
+          CLI::NonNegativeNumber);
+  Checked(solve_cmd, "--seconds", solve->seconds, "Iterative engines: time budget in seconds (0: none)",
+          CLI::NonNegativeNumber);
+  solve_cmd->add_option("--trace", solve->trace, "Iterative engines: write chi2 per iteration here (JSON)");
+  Checked(solve_cmd, "--order", solve->order, "sgd: constraint order, file or shuffled (each pass)",
+          CLI::IsMember({"file", "shuffled"}));
+  solve_cmd->add_option("--seed", solve->seed, "sgd: seed for --order shuffled")->capture_default_str();
+  Checked(solve_cmd, "--state", solve->state, "sgd: state space, incremental, global or relative",
+          CLI::IsMember({"incremental", "global", "relative"}));
+  Checked(solve_cmd, "--relative-decrease", solve->relative_decrease,
+          "Iterative engines: stop (converged) when an iteration lowers chi2 by less than this fraction",
+          CLI::Range(0.0, 1.0));
+}
+
+// The treemap engine's options.
+void AddTreemapOptions(CLI::App* solve_cmd, SolveCommandOptions* solve) {
+  Checked(solve_cmd, "--window", solve->window, "treemap: newest leaves relinearised every step",
+          CLI::NonNegativeNumber);
+  solve_cmd->add_flag("--sparsify", solve->sparsify, "treemap: sparsify old poses (>= 4 m behind)");
+  Checked(solve_cmd, "--relinearize", solve->relinearize, "treemap: Gauss-Newton passes after the last step",
+          CLI::NonNegativeNumber);
+  Checked(solve_cmd, "--relinearize-threshold", solve->relinearize_threshold,
+          "treemap: each step, relinearise leaves whose variables moved more than this (m, rad) from their "
+          "linearisation point (0: off)",
+          CLI::NonNegativeNumber);
+  Checked(solve_cmd, "--relinearize-error", solve->relinearize_error,
+          "treemap: each step, relinearise leaves whose whitened linearisation error (squared, summed over "
+          "their rows) passed this (0: off); --relinearize-threshold then spaces the checks",
+          CLI::NonNegativeNumber);
+  Checked(solve_cmd, "--relinearize-max-drift", solve->relinearize_max_drift,
+          "treemap: with --relinearize-error, relinearise a leaf anyway once a variable is more than this "
+          "(m, rad) from its linearisation point (0: off)",
+          CLI::NonNegativeNumber);
+  Checked(solve_cmd, "--relinearize-max-leaves", solve->relinearize_max_leaves,
+          "treemap: at most this many of those a step, the most drifted first (0: no cap)",
+          CLI::NonNegativeNumber);
+  Checked(solve_cmd, "--relinearize-rounds", solve->relinearize_rounds,
+          "treemap: rounds of those a step, at most: after the step's estimate, another round, update and "
+          "estimate while the last one relinearised a leaf",
+          CLI::PositiveNumber);
+  Checked(solve_cmd, "--rotate-joined", solve->rotate_joined,
+          "treemap: each step, rotate joined leaves whose positions turned more than this (rad) since they "
+          "were formed, exactly (0: off)",
+          CLI::NonNegativeNumber);
+  Checked(solve_cmd, "--rotate-max-leaves", solve->rotate_max_leaves,
+          "treemap: at most this many of those rotations a step, the most turned first (0: no cap)",
+          CLI::NonNegativeNumber);
+  Checked(solve_cmd, "--rotate-checks", solve->rotate_checks,
+          "treemap: fit at most this many joined leaves a step, in turn (0: every one, every step)",
+          CLI::NonNegativeNumber);
+  solve_cmd->add_flag("--marginalize-poses", solve->marginalize_poses,
+                      "treemap, landmark files: let joins drop old poses (they keep their last estimate)");
+  Checked(solve_cmd, "--storage", solve->storage,
+          "treemap: precision the node factors are stored in (arithmetic stays double)",
+          CLI::IsMember({"double", "float"}));
+}
+
+// The auto engine's options (SGD, then Gauss-Newton) and Gauss-Newton's tolerance.
+void AddAutoOptions(CLI::App* solve_cmd, SolveCommandOptions* solve) {
+  Checked(solve_cmd, "--function-tolerance", solve->function_tolerance,
+          "gn, auto: converged when a step lowers chi2 by less than this fraction", CLI::Range(0.0, 1.0));
+  Checked(solve_cmd, "--sgd-iterations", solve->sgd_iterations, "auto: at most this many SGD passes",
+          CLI::NonNegativeNumber);
+  Checked(solve_cmd, "--sgd-min-iterations", solve->sgd_min_iterations,
+          "auto: at least this many SGD passes before --sgd-decrease can stop SGD", CLI::NonNegativeNumber);
+  Checked(solve_cmd, "--sgd-decrease", solve->sgd_decrease,
+          "auto: SGD until a pass lowers chi2 by less than this fraction, then gn", CLI::Range(0.0, 1.0));
+  Checked(solve_cmd, "--fit-sigmas", solve->fit_sigmas,
+          "auto: a minimum with chi2 above r + this * sqrt(2r) (r: redundancy) is retried from the chordal "
+          "start and the lower kept; 0: never",
+          CLI::NonNegativeNumber);
+}
+
+// What solve does around any engine: polishing, judging the result and drawing frames.
+void AddPolishAndFrames(CLI::App* solve_cmd, SolveCommandOptions* solve) {
+  solve_cmd->add_flag("--polish", solve->polish, "Run Ceres from the engine's result");
+  solve_cmd->add_flag("--quality", solve->quality,
+                      "Judge the result against the optimum of the same data (Ceres to convergence): excess "
+                      "chi2 per estimated scalar and aligned RMS, for the result and the input's estimate");
+  solve_cmd->add_option(
+      "--frames", solve->frames,
+      "Iterative engines, treemap: write map frames DIR/frame_00000.png, ... (loopbench video)");
+  Checked(solve_cmd, "--every", solve->every, "With --frames: a frame every N iterations (and the last)",
+          CLI::PositiveNumber);
+  solve_cmd->add_option("--truth", solve->frames_truth,
+                        "Ground truth (same ids): drawn under treemap's --frames; --quality's RMS to it");
+  solve_cmd->add_option("--plan", solve->frames_plan,
+                        "treemap, with --frames: floor-plan JSON drawn underneath");
+}
+
+CLI::App* AddSolve(CLI::App* app, SolveCommandOptions* solve) {
+  CLI::App* solve_cmd = app->add_subcommand("solve", "Optimise a 2-D pose graph or landmark problem");
+  std::vector<std::string> engine_names;
+  std::string engine_help = "Optimiser:";
+  for (const loopbench::EngineInfo& e : loopbench::Engines()) {
+    engine_names.push_back(e.name);
+    engine_help += "\n  " + e.name + ": " + e.description;
+  }
+  Checked(solve_cmd, "--engine", solve->engine, engine_help, CLI::IsMember(engine_names));
+  Checked(solve_cmd, "--init", solve->init,
+          "Initial estimate: file, odometry, tree, chordal, incremental (poses in id order, growing prefixes "
+          "solved by gn), or best (all, keep lowest chi2; ceres only)",
+          CLI::IsMember({"file", "odometry", "tree", "chordal", "incremental", "best"}));
+  solve_cmd->add_option("--in", solve->in, "Input graph file")->required();
+  AddReadOptions(solve_cmd, "--format", &solve->format, &solve->strict, &solve->quiet);
+  solve_cmd->add_option("--out", solve->out, "Write the optimised graph here (g2o)");
+  solve_cmd->add_option("--report", solve->report, "Write the report JSON here (default: stdout)");
+  solve_cmd
+      ->add_option("--max-iterations", solve->max_iterations,
+                   "ceres: iterations per start (default 200); gn, auto: steps (default 2000)")
+      ->check(CLI::PositiveNumber);
+  Checked(solve_cmd, "--threads", solve->threads, "Solver threads", CLI::PositiveNumber);
+  AddIterativeOptions(solve_cmd, solve);
+  AddTreemapOptions(solve_cmd, solve);
+  AddAutoOptions(solve_cmd, solve);
+  AddPolishAndFrames(solve_cmd, solve);
+  return solve_cmd;
+}
+
+CLI::App* AddStats(CLI::App* app, StatsCommandOptions* stats) {
+  CLI::App* stats_cmd =
+      app->add_subcommand("stats", "Counts, chi2 of the file's estimate, connectivity, odometry/loop split");
+  stats_cmd->add_option("file", stats->in, "Input graph file")->required();
+  AddReadOptions(stats_cmd, "--format", &stats->format, &stats->strict, &stats->quiet);
+  stats_cmd->add_flag("--json", stats->json, "Print JSON instead of text");
+  return stats_cmd;
+}
+
+CLI::App* AddConvert(CLI::App* app, ConvertCommandOptions* convert) {
+  CLI::App* convert_cmd = app->add_subcommand("convert", "Convert between g2o, TORO and iSAM text formats");
+  convert_cmd->add_option("in", convert->in, "Input graph file")->required();
+  convert_cmd->add_option("out", convert->out, "Output graph file")->required();
+  AddReadOptions(convert_cmd, "--from", &convert->from, &convert->strict, &convert->quiet);
+  convert_cmd->add_option("--to", convert->to, "Output format")
+      ->check(CLI::IsMember({"g2o", "toro", "isam"}))
+      ->required();
+  return convert_cmd;
+}
+
+// A `generate` subcommand with the options every world has: its seed and the output directory.
+CLI::App* AddWorldCommand(CLI::App* generate_cmd, const std::string& name, const std::string& help,
+                          std::uint64_t* seed, std::string* out) {
+  CLI::App* cmd = generate_cmd->add_subcommand(name, help);
+  cmd->add_option("--seed", *seed, "Random seed")->capture_default_str();
+  cmd->add_option("--out", *out, "Output directory")->required();
+  return cmd;
+}
+
+CLI::App* AddGenerateSmall(CLI::App* generate_cmd, GenerateSmallCommandOptions* small) {
+  CLI::App* small_cmd =
+      AddWorldCommand(generate_cmd, "small", "A small grid world with loop closures (and landmarks)",
+                      &small->world.seed, &small->out);
+  Checked(small_cmd, "--poses", small->world.poses, "Number of poses", CLI::Range(2, 10000000));
+  Checked(small_cmd, "--landmarks", small->world.landmarks, "Number of point landmarks",
+          CLI::NonNegativeNumber);
+  return small_cmd;
+}
+
+CLI::App* AddGenerateManhattan(CLI::App* generate_cmd, GenerateManhattanCommandOptions* manhattan) {
+  CLI::App* manhattan_cmd = AddWorldCommand(
+      generate_cmd, "manhattan", "Olson's Manhattan world (M3500-like): world.g2o, truth.g2o, world.json",
+      &manhattan->world.seed, &manhattan->out);
+  Checked(manhattan_cmd, "--poses", manhattan->world.poses, "Number of poses", CLI::Range(2, 100000000));
+  Checked(manhattan_cmd, "--extra-rotation-sigma", manhattan->world.extra_rotation_sigma,
+          "Extra noise (rad) on every relative rotation (M3500a/b/c: 0.1/0.2/0.3)", CLI::NonNegativeNumber);
+  manhattan_cmd->add_flag("--newer-first", manhattan->world.newer_first,
+                          "Store closures newer -> older (M3500's files: older -> newer)");
+  return manhattan_cmd;
+}
+
+CLI::App* AddGenerateBuilding(CLI::App* generate_cmd, GenerateBuildingCommandOptions* building) {
+  CLI::App* building_cmd = AddWorldCommand(
+      generate_cmd, "building", "A DLR-like office building: world.g2o, truth.g2o, plan.json, world.json",
+      &building->world.seed, &building->out);
+  building_cmd->add_option("--laps", building->world.laps, "Times the tour is driven (1 to 20)")
+      ->capture_default_str();
+  return building_cmd;
+}
+
+CLI::App* AddGenerateMillion(CLI::App* generate_cmd, GenerateMillionCommandOptions* million) {
+  CLI::App* million_cmd =
+      AddWorldCommand(generate_cmd, "million",
+                      "The million-landmark towers, streamed: world.g2o, truth.g2o, plan.json, world.json",
+                      &million->world.seed, &million->out);
+  million_cmd->add_option("--towers", million->world.towers, "Towers side by side")->capture_default_str();
+  million_cmd->add_option("--stories", million->world.stories, "Stories per tower")->capture_default_str();
+  return million_cmd;
+}
+
+CLI::App* AddRender(CLI::App* app, RenderCommandOptions* render) {
+  CLI::App* render_cmd = app->add_subcommand(
+      "render", "Draw a graph file's map (trajectory, edges, landmarks, truth, walls) into a PNG");
+  render_cmd->add_option("--in", render->in, "Input graph file")->required();
+  render_cmd->add_option("--truth", render->truth, "Ground truth graph file with the same ids");
+  render_cmd->add_option("--plan", render->plan, "Floor-plan JSON {\"walls\": [[x1,y1,x2,y2], ...]}");
+  render_cmd->add_option("--out", render->out, "Output PNG")->required();
+  render_cmd->add_option("--size", render->size, "Image size WxH")->capture_default_str();
+  render_cmd->add_option("--caption", render->caption, "Caption (stored in the PNG's Caption text chunk)");
+  AddReadOptions(render_cmd, "--format", &render->format, &render->strict, &render->quiet);
+  return render_cmd;
+}
+
+CLI::App* AddVideo(CLI::App* app, VideoCommandOptions* video) {
+  CLI::App* video_cmd = app->add_subcommand(
+      "video", "Assemble DIR/frame_%05d.png into an MP4 with ffmpeg (exit 4 when ffmpeg is not on PATH)");
+  video_cmd->add_option("dir", video->dir, "Directory of frame_00000.png, frame_00001.png, ...")->required();
+  video_cmd->add_option("out", video->out, "Output MP4")->required();
+  Checked(video_cmd, "--fps", video->fps, "Frames per second", CLI::Range(1, 1000));
+  return video_cmd;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -53,261 +295,30 @@ int main(int argc, char** argv) {
       "--frames: the renderer)."};
   app.require_subcommand(1);
   const std::string command_line = JoinArgs(argc, argv);
-  const std::string formats = "auto|g2o|toro|isam";
 
   SolveCommandOptions solve;
-  solve.command_line = command_line;
-  CLI::App* solve_cmd = app.add_subcommand("solve", "Optimise a 2-D pose graph or landmark problem");
-  std::vector<std::string> engine_names;
-  std::string engine_help = "Optimiser:";
-  for (const loopbench::EngineInfo& e : loopbench::Engines()) {
-    engine_names.push_back(e.name);
-    engine_help += "\n  " + e.name + ": " + e.description;
-  }
-  solve_cmd->add_option("--engine", solve.engine, engine_help)
-      ->check(CLI::IsMember(engine_names))
-      ->capture_default_str();
-  solve_cmd
-      ->add_option("--init", solve.init,
-                   "Initial estimate: file, odometry, tree, chordal, incremental (poses in id order, "
-                   "growing prefixes solved by gn), or best (all, keep lowest chi2; ceres only)")
-      ->check(CLI::IsMember({"file", "odometry", "tree", "chordal", "incremental", "best"}))
-      ->capture_default_str();
-  solve_cmd->add_option("--in", solve.in, "Input graph file")->required();
-  solve_cmd->add_option("--format", solve.format, "Input format (" + formats + ")")
-      ->check(CLI::IsMember({"auto", "g2o", "toro", "isam"}))
-      ->capture_default_str();
-  solve_cmd->add_option("--out", solve.out, "Write the optimised graph here (g2o)");
-  solve_cmd->add_option("--report", solve.report, "Write the report JSON here (default: stdout)");
-  solve_cmd
-      ->add_option("--max-iterations", solve.max_iterations,
-                   "ceres: iterations per start (default 200); gn, auto: steps (default 2000)")
-      ->check(CLI::PositiveNumber);
-  solve_cmd->add_option("--threads", solve.threads, "Solver threads")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  solve_cmd->add_flag("--strict", solve.strict, "Unknown record tags are errors");
-  solve_cmd->add_flag("--quiet", solve.quiet, "No warning about skipped records");
-  solve_cmd->add_option("--iterations", solve.iterations, "Iterative engines: passes, sweeps or cycles")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  solve_cmd->add_option("--seconds", solve.seconds, "Iterative engines: time budget in seconds (0: none)")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  solve_cmd->add_option("--trace", solve.trace, "Iterative engines: write chi2 per iteration here (JSON)");
-  solve_cmd->add_option("--order", solve.order, "sgd: constraint order, file or shuffled (each pass)")
-      ->check(CLI::IsMember({"file", "shuffled"}))
-      ->capture_default_str();
-  solve_cmd->add_option("--seed", solve.seed, "sgd: seed for --order shuffled")->capture_default_str();
-  solve_cmd->add_option("--state", solve.state, "sgd: state space, incremental, global or relative")
-      ->check(CLI::IsMember({"incremental", "global", "relative"}))
-      ->capture_default_str();
-  solve_cmd->add_option("--window", solve.window, "treemap: newest leaves relinearised every step")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  solve_cmd->add_flag("--sparsify", solve.sparsify, "treemap: sparsify old poses (>= 4 m behind)");
-  solve_cmd
-      ->add_option("--relinearize", solve.relinearize, "treemap: Gauss-Newton passes after the last step")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  solve_cmd
-      ->add_option("--relinearize-threshold", solve.relinearize_threshold,
-                   "treemap: each step, relinearise leaves whose variables moved more than this (m, rad) "
-                   "from their linearisation point (0: off)")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  solve_cmd
-      ->add_option(
-          "--relinearize-error", solve.relinearize_error,
-          "treemap: each step, relinearise leaves whose whitened linearisation error (squared, "
-          "summed over their rows) passed this (0: off); --relinearize-threshold then spaces the checks")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  solve_cmd
-      ->add_option("--relinearize-max-drift", solve.relinearize_max_drift,
-                   "treemap: with --relinearize-error, relinearise a leaf anyway once a variable is more "
-                   "than this (m, rad) from its linearisation point (0: off)")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  solve_cmd
-      ->add_option("--relinearize-max-leaves", solve.relinearize_max_leaves,
-                   "treemap: at most this many of those a step, the most drifted first (0: no cap)")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  solve_cmd
-      ->add_option("--relinearize-rounds", solve.relinearize_rounds,
-                   "treemap: rounds of those a step, at most: after the step's estimate, another round, "
-                   "update and estimate while the last one relinearised a leaf")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  solve_cmd
-      ->add_option("--rotate-joined", solve.rotate_joined,
-                   "treemap: each step, rotate joined leaves whose positions turned more than this (rad) "
-                   "since they were formed, exactly (0: off)")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  solve_cmd
-      ->add_option("--rotate-max-leaves", solve.rotate_max_leaves,
-                   "treemap: at most this many of those rotations a step, the most turned first (0: no cap)")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  solve_cmd
-      ->add_option("--rotate-checks", solve.rotate_checks,
-                   "treemap: fit at most this many joined leaves a step, in turn (0: every one, every step)")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  solve_cmd->add_flag("--marginalize-poses", solve.marginalize_poses,
-                      "treemap, landmark files: let joins drop old poses (they keep their last estimate)");
-  solve_cmd
-      ->add_option("--storage", solve.storage,
-                   "treemap: precision the node factors are stored in (arithmetic stays double)")
-      ->check(CLI::IsMember({"double", "float"}))
-      ->capture_default_str();
-  solve_cmd->add_flag("--polish", solve.polish, "Run Ceres from the engine's result");
-  solve_cmd->add_flag("--quality", solve.quality,
-                      "Judge the result against the optimum of the same data (Ceres to convergence): excess "
-                      "chi2 per estimated scalar and aligned RMS, for the result and the input's estimate");
-  solve_cmd->add_option(
-      "--frames", solve.frames,
-      "Iterative engines, treemap: write map frames DIR/frame_00000.png, ... (loopbench video)");
-  solve_cmd->add_option("--every", solve.every, "With --frames: a frame every N iterations (and the last)")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  solve_cmd->add_option("--truth", solve.frames_truth,
-                        "Ground truth (same ids): drawn under treemap's --frames; --quality's RMS to it");
-  solve_cmd->add_option("--plan", solve.frames_plan,
-                        "treemap, with --frames: floor-plan JSON drawn underneath");
-  solve_cmd
-      ->add_option(
-          "--relative-decrease", solve.relative_decrease,
-          "Iterative engines: stop (converged) when an iteration lowers chi2 by less than this fraction")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-
-  solve_cmd
-      ->add_option("--function-tolerance", solve.function_tolerance,
-                   "gn, auto: converged when a step lowers chi2 by less than this fraction")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  solve_cmd->add_option("--sgd-iterations", solve.sgd_iterations, "auto: at most this many SGD passes")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  solve_cmd
-      ->add_option("--sgd-min-iterations", solve.sgd_min_iterations,
-                   "auto: at least this many SGD passes before --sgd-decrease can stop SGD")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  solve_cmd
-      ->add_option("--sgd-decrease", solve.sgd_decrease,
-                   "auto: SGD until a pass lowers chi2 by less than this fraction, then gn")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  solve_cmd
-      ->add_option("--fit-sigmas", solve.fit_sigmas,
-                   "auto: a minimum with chi2 above r + this * sqrt(2r) (r: redundancy) is retried from the "
-                   "chordal start and the lower kept; 0: never")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-
   StatsCommandOptions stats;
-  CLI::App* stats_cmd =
-      app.add_subcommand("stats", "Counts, chi2 of the file's estimate, connectivity, odometry/loop split");
-  stats_cmd->add_option("file", stats.in, "Input graph file")->required();
-  stats_cmd->add_option("--format", stats.format, "Input format (" + formats + ")")
-      ->check(CLI::IsMember({"auto", "g2o", "toro", "isam"}))
-      ->capture_default_str();
-  stats_cmd->add_flag("--json", stats.json, "Print JSON instead of text");
-  stats_cmd->add_flag("--strict", stats.strict, "Unknown record tags are errors");
-  stats_cmd->add_flag("--quiet", stats.quiet, "No warning about skipped records");
-
   ConvertCommandOptions convert;
-  CLI::App* convert_cmd = app.add_subcommand("convert", "Convert between g2o, TORO and iSAM text formats");
-  convert_cmd->add_option("in", convert.in, "Input graph file")->required();
-  convert_cmd->add_option("out", convert.out, "Output graph file")->required();
-  convert_cmd->add_option("--from", convert.from, "Input format (" + formats + ")")
-      ->check(CLI::IsMember({"auto", "g2o", "toro", "isam"}))
-      ->capture_default_str();
-  convert_cmd->add_option("--to", convert.to, "Output format")
-      ->check(CLI::IsMember({"g2o", "toro", "isam"}))
-      ->required();
-  convert_cmd->add_flag("--strict", convert.strict, "Unknown record tags are errors");
-  convert_cmd->add_flag("--quiet", convert.quiet, "No warning about skipped records");
+  GenerateSmallCommandOptions small;
+  GenerateManhattanCommandOptions manhattan;
+  GenerateBuildingCommandOptions building;
+  GenerateMillionCommandOptions million;
+  RenderCommandOptions render;
+  VideoCommandOptions video;
+  solve.command_line = small.command_line = manhattan.command_line = building.command_line =
+      million.command_line = render.command_line = command_line;
+  CLI::App* solve_cmd = AddSolve(&app, &solve);
+  CLI::App* stats_cmd = AddStats(&app, &stats);
+  CLI::App* convert_cmd = AddConvert(&app, &convert);
 
   CLI::App* generate_cmd = app.add_subcommand("generate", "Generate a synthetic world");
   generate_cmd->require_subcommand(1);
-  GenerateSmallCommandOptions small;
-  small.command_line = command_line;
-  CLI::App* small_cmd =
-      generate_cmd->add_subcommand("small", "A small grid world with loop closures (and landmarks)");
-  small_cmd->add_option("--poses", small.world.poses, "Number of poses")
-      ->check(CLI::Range(2, 10000000))
-      ->capture_default_str();
-  small_cmd->add_option("--landmarks", small.world.landmarks, "Number of point landmarks")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  small_cmd->add_option("--seed", small.world.seed, "Random seed")->capture_default_str();
-  small_cmd->add_option("--out", small.out, "Output directory")->required();
-
-  GenerateManhattanCommandOptions manhattan;
-  manhattan.command_line = command_line;
-  CLI::App* manhattan_cmd = generate_cmd->add_subcommand(
-      "manhattan", "Olson's Manhattan world (M3500-like): world.g2o, truth.g2o, world.json");
-  manhattan_cmd->add_option("--poses", manhattan.world.poses, "Number of poses")
-      ->check(CLI::Range(2, 100000000))
-      ->capture_default_str();
-  manhattan_cmd->add_option("--seed", manhattan.world.seed, "Random seed")->capture_default_str();
-  manhattan_cmd
-      ->add_option("--extra-rotation-sigma", manhattan.world.extra_rotation_sigma,
-                   "Extra noise (rad) on every relative rotation (M3500a/b/c: 0.1/0.2/0.3)")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  manhattan_cmd->add_flag("--newer-first", manhattan.world.newer_first,
-                          "Store closures newer -> older (M3500's files: older -> newer)");
-  manhattan_cmd->add_option("--out", manhattan.out, "Output directory")->required();
-
-  GenerateBuildingCommandOptions building;
-  building.command_line = command_line;
-  CLI::App* building_cmd = generate_cmd->add_subcommand(
-      "building", "A DLR-like office building: world.g2o, truth.g2o, plan.json, world.json");
-  building_cmd->add_option("--seed", building.world.seed, "Random seed")->capture_default_str();
-  building_cmd->add_option("--laps", building.world.laps, "Times the tour is driven (1 to 20)")
-      ->capture_default_str();
-  building_cmd->add_option("--out", building.out, "Output directory")->required();
-
-  GenerateMillionCommandOptions million;
-  million.command_line = command_line;
-  CLI::App* million_cmd = generate_cmd->add_subcommand(
-      "million", "The million-landmark towers, streamed: world.g2o, truth.g2o, plan.json, world.json");
-  million_cmd->add_option("--seed", million.world.seed, "Random seed")->capture_default_str();
-  million_cmd->add_option("--towers", million.world.towers, "Towers side by side")->capture_default_str();
-  million_cmd->add_option("--stories", million.world.stories, "Stories per tower")->capture_default_str();
-  million_cmd->add_option("--out", million.out, "Output directory")->required();
-
-  RenderCommandOptions render;
-  render.command_line = command_line;
-  CLI::App* render_cmd = app.add_subcommand(
-      "render", "Draw a graph file's map (trajectory, edges, landmarks, truth, walls) into a PNG");
-  render_cmd->add_option("--in", render.in, "Input graph file")->required();
-  render_cmd->add_option("--truth", render.truth, "Ground truth graph file with the same ids");
-  render_cmd->add_option("--plan", render.plan, "Floor-plan JSON {\"walls\": [[x1,y1,x2,y2], ...]}");
-  render_cmd->add_option("--out", render.out, "Output PNG")->required();
-  render_cmd->add_option("--size", render.size, "Image size WxH")->capture_default_str();
-  render_cmd->add_option("--caption", render.caption, "Caption (stored in the PNG's Caption text chunk)");
-  render_cmd->add_option("--format", render.format, "Input format (" + formats + ")")
-      ->check(CLI::IsMember({"auto", "g2o", "toro", "isam"}))
-      ->capture_default_str();
-  render_cmd->add_flag("--strict", render.strict, "Unknown record tags are errors");
-  render_cmd->add_flag("--quiet", render.quiet, "No warning about skipped records");
-
-  VideoCommandOptions video;
-  CLI::App* video_cmd = app.add_subcommand(
-      "video", "Assemble DIR/frame_%05d.png into an MP4 with ffmpeg (exit 4 when ffmpeg is not on PATH)");
-  video_cmd->add_option("dir", video.dir, "Directory of frame_00000.png, frame_00001.png, ...")->required();
-  video_cmd->add_option("out", video.out, "Output MP4")->required();
-  video_cmd->add_option("--fps", video.fps, "Frames per second")
-      ->check(CLI::Range(1, 1000))
-      ->capture_default_str();
-
+  CLI::App* small_cmd = AddGenerateSmall(generate_cmd, &small);
+  CLI::App* manhattan_cmd = AddGenerateManhattan(generate_cmd, &manhattan);
+  CLI::App* building_cmd = AddGenerateBuilding(generate_cmd, &building);
+  CLI::App* million_cmd = AddGenerateMillion(generate_cmd, &million);
+  CLI::App* render_cmd = AddRender(&app, &render);
+  CLI::App* video_cmd = AddVideo(&app, &video);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
