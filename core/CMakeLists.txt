@@ -47,6 +47,7 @@ add_library(loopbench_core ${LOOPBENCH_CORE_TYPE}
   src/treemap/solve_json.cc
   src/ekf/ekf_slam2d.cc
   src/ekf/ekf_common.cc
+  src/ekf/landmark_filter.cc
   src/cekf/cekf_slam2d.cc
   src/cekf/cekf_area.cc
   src/io/text_records.cc

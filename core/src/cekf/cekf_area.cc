@@ -56,14 +56,14 @@ void CekfSlam2D::CompressCovariance(const Eigen::MatrixXd& C, Eigen::Ref<Eigen::
 }
 
 void CekfSlam2D::StartArea(const std::vector<int>& landmarks) {
-  for (int id : ids_) local_[static_cast<std::size_t>(id)] = -1;
+  for (int id : landmark_ids()) local_[static_cast<std::size_t>(id)] = -1;
   start_ = {0, 1, 2};
   for (int id : landmarks) {
     const std::size_t j = static_cast<std::size_t>(id);
     if (local_[j] >= 0) continue;  // named twice
     local_[j] = static_cast<int>(start_.size());
-    start_.push_back(slot_[j]);
-    start_.push_back(slot_[j] + 1);
+    start_.push_back(StateIndex(id));
+    start_.push_back(StateIndex(id) + 1);
   }
   area_ = start_;
   const Eigen::Index a = static_cast<Eigen::Index>(start_.size());
@@ -88,9 +88,9 @@ void CekfSlam2D::SwitchArea(const std::vector<int>& landmarks) {
   }
   if (pending_) {
     const Eigen::MatrixXd C = StartRows();
-    CompressMean(C, mean_.head(dim_));
-    CompressCovariance(C, cov_.topLeftCorner(dim_, dim_));
-    stored_dim_ = dim_;
+    CompressMean(C, mean_.head(state_dimension()));
+    CompressCovariance(C, cov_.topLeftCorner(state_dimension(), state_dimension()));
+    stored_dim_ = state_dimension();
     ++summary_.global_updates;
     summary_.global_update_rows += static_cast<std::int64_t>(start_.size());
   }
@@ -102,13 +102,13 @@ void CekfSlam2D::GlobalUpdate() { SwitchArea(area_landmarks()); }
 bool CekfSlam2D::synchronized() const { return !pending_; }
 
 Eigen::VectorXd CekfSlam2D::mean() const {
-  Eigen::VectorXd m = mean_.head(dim_);
+  Eigen::VectorXd m = mean_.head(state_dimension());
   if (pending_) CompressMean(StartRows(), m);
   return m;
 }
 
 Eigen::MatrixXd CekfSlam2D::covariance() const {
-  Eigen::MatrixXd P = cov_.topLeftCorner(dim_, dim_);
+  Eigen::MatrixXd P = cov_.topLeftCorner(state_dimension(), state_dimension());
   if (pending_) CompressCovariance(StartRows(), P);
   return P;
 }
@@ -137,7 +137,7 @@ std::vector<int> CekfSlam2D::RecentLandmarks(const std::vector<int>& must, int c
   if (static_cast<int>(out.size()) >= cap) return out;
   const int window = options_.keep_recent_steps;
   std::vector<std::pair<int, int>> candidates;  // (-last seen, id): most recent first
-  for (int id : ids_) {
+  for (int id : landmark_ids()) {
     const int last = last_seen_[static_cast<std::size_t>(id)];
     const bool keep = window > 0 ? last >= observe_calls_ - window : IsActive(id);
     if (keep && std::find(must.begin(), must.end(), id) == must.end()) candidates.push_back({-last, id});

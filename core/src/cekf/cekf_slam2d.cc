@@ -23,18 +23,11 @@ bool CekfOptions::IsValid(std::string* error) const {
   return true;
 }
 
-CekfSlam2D::CekfSlam2D(const CekfOptions& options, const SE2& first_pose) : options_(options) {
-  if (std::string why; !options.IsValid(&why)) throw std::invalid_argument("CekfOptions: " + why);
-  Reserve(3 + 2 * options.reserve_landmarks);
-  mean_.head<3>() << first_pose.x(), first_pose.y(), first_pose.theta();
-  cov_.topLeftCorner<3, 3>() = options.first_pose_covariance;
+CekfSlam2D::CekfSlam2D(const CekfOptions& options, const SE2& first_pose)
+    : LandmarkFilter("CekfSlam2D", "CEKF", options.joint_update),
+      options_(ekf_internal::Validated(options, "CekfOptions")) {
+  ekf_internal::StartStorage(options, first_pose, /*zero=*/true, &mean_, &cov_, &summary_);
   StartArea({});
-}
-
-void CekfSlam2D::Predict(const SE2& odometry, const Matrix3& information) {
-  const ekf_internal::PosePrediction p =
-      ekf_internal::PredictionOf(pose(), odometry, information, "CekfSlam2D");
-  PredictPose(p.mean, p.F, p.Q);
 }
 
 void CekfSlam2D::PredictPose(const Vector3& mean, const Matrix3& F, const Matrix3& Q) {
@@ -47,10 +40,9 @@ void CekfSlam2D::PredictPose(const Vector3& mean, const Matrix3& F, const Matrix
 }
 
 void CekfSlam2D::AugmentLandmark(int id, const Vector2& mean, const Matrix23& G_r, const Matrix2& noise) {
-  if (id < 0) throw std::invalid_argument("CekfSlam2D: negative landmark id");
-  if (HasLandmark(id))
-    throw std::invalid_argument("CekfSlam2D: landmark " + std::to_string(id) + " is known");
-  Reserve(dim_ + 2);
+  CheckNewLandmark(id);
+  const int n = state_dimension();
+  Reserve(n + 2);
   const Eigen::Index k = Paa_.rows();
   Paa_.conservativeResize(k + 2, k + 2);
   xa_.conservativeResize(k + 2);
@@ -60,17 +52,14 @@ void CekfSlam2D::AugmentLandmark(int id, const Vector2& mean, const Matrix23& G_
   phi_.conservativeResize(k + 2, Eigen::NoChange);
   phi_.middleRows<2>(k) = G_r * phi_.topRows<3>();
   const std::size_t j = static_cast<std::size_t>(id);
-  if (j >= slot_.size()) {
-    slot_.resize(j + 1, -1);
+  if (j >= local_.size()) {
     local_.resize(j + 1, -1);
     last_seen_.resize(j + 1, -1);
   }
-  slot_[j] = dim_;
   local_[j] = static_cast<int>(k);
-  area_.push_back(dim_);
-  area_.push_back(dim_ + 1);
-  dim_ += 2;
-  ids_.push_back(id);
+  area_.push_back(n);
+  area_.push_back(n + 1);
+  AppendLandmark(id);
   pending_ = true;
   ++summary_.augmentations;
   UpdateCounters();
@@ -97,7 +86,7 @@ void CekfSlam2D::Update(const std::vector<EkfUpdateBlock>& blocks) {
     HPhi.middleRows<2>(2 * i).noalias() = b.H_r * phi_.topRows<3>();
     HPhi.middleRows<2>(2 * i).noalias() += b.H_l * phi_.middleRows<2>(at);
   }
-  const ekf_internal::KalmanGain gain = ekf_internal::GainOf(blocks, local, Paa_, "CekfSlam2D");
+  const ekf_internal::KalmanGain gain = ekf_internal::GainOf(blocks, local, Paa_, who());
   // As the EKF's (W = P H^T L^-T, v = L^-1 y), and V = L^-1 H phi for the auxiliaries:
   // beta += (H phi)^T S^-1 y = V^T v, psi += (H phi)^T S^-1 H phi = V^T V, phi -= K H phi = W V.
   const Eigen::MatrixXd V = gain.llt.matrixL().solve(HPhi);
@@ -111,28 +100,17 @@ void CekfSlam2D::Update(const std::vector<EkfUpdateBlock>& blocks) {
   summary_.update_rows += 2 * q;
 }
 
-void CekfSlam2D::Apply(const Step& step) {
-  ekf_internal::ApplyWith(*this, step, &pose_id_, "CekfSlam2D", "CEKF");
-}
-
 void CekfSlam2D::Observe(const std::vector<Observation>& observations) {
   ekf_internal::CheckLandmarkIds(observations, "CekfSlam2D");
   ++observe_calls_;
   ApplyAreaRule(observations);
-  // From here on, EkfSlam2D::Observe on the area (every known landmark observed is in it).
-  ekf_internal::ObserveWith(*this, observations, options_.joint_update, "CekfSlam2D");
+  LandmarkFilter::Observe(observations);  // on the area: every known landmark observed is in it
   for (const Observation& o : observations) last_seen_[static_cast<std::size_t>(o.point)] = observe_calls_;
 }
-
-SE2 CekfSlam2D::pose() const { return SE2(xa_(0), xa_(1), xa_(2)); }
-
-bool CekfSlam2D::HasLandmark(int id) const { return StateIndex(id) >= 0; }
 
 bool CekfSlam2D::IsActive(int id) const {
   return HasLandmark(id) && local_[static_cast<std::size_t>(id)] >= 0;
 }
-
-int CekfSlam2D::StateIndex(int id) const { return ekf_internal::SlotOf(slot_, id); }
 
 Vector2 CekfSlam2D::Landmark(int id) const {
   const int i = StateIndex(id);
@@ -143,20 +121,20 @@ Vector2 CekfSlam2D::Landmark(int id) const {
 
 std::vector<int> CekfSlam2D::area_landmarks() const {
   std::vector<int> out;
-  for (int id : ids_)
+  for (int id : landmark_ids())
     if (local_[static_cast<std::size_t>(id)] >= 0) out.push_back(id);
   return out;
 }
 
 void CekfSlam2D::UpdateCounters() {
   const auto k = static_cast<std::size_t>(Paa_.rows()), a0 = static_cast<std::size_t>(phi_.cols());
-  summary_.landmarks = static_cast<int>(ids_.size());
-  summary_.state_dimension = dim_;
+  summary_.landmarks = static_cast<int>(landmark_ids().size());
+  summary_.state_dimension = state_dimension();
   summary_.area_landmarks = static_cast<int>(k - 3) / 2;
   summary_.max_area_landmarks_seen = std::max(summary_.max_area_landmarks_seen, summary_.area_landmarks);
   summary_.area_start_dimension = static_cast<int>(a0);
-  summary_.covariance_bytes =
-      sizeof(double) * static_cast<std::size_t>(dim_) * static_cast<std::size_t>(dim_);
+  summary_.covariance_bytes = sizeof(double) * static_cast<std::size_t>(state_dimension()) *
+                              static_cast<std::size_t>(state_dimension());
   summary_.auxiliary_bytes = sizeof(double) * (k * k + k * a0 + a0 * a0 + a0 + k);
 }
 

@@ -177,4 +177,11 @@ void GrowStorage(int dimension, Eigen::Index keep, double growth_factor, bool ze
   if (capacity > 0) ++summary->reallocations;
 }
 
+void StartStorage(const EkfOptions& options, const SE2& first_pose, bool zero, Eigen::VectorXd* mean,
+                  Eigen::MatrixXd* cov, EkfSummary* summary) {
+  GrowStorage(3 + 2 * options.reserve_landmarks, 0, options.growth_factor, zero, mean, cov, summary);
+  mean->head<3>() << first_pose.x(), first_pose.y(), first_pose.theta();
+  cov->topLeftCorner<3, 3>() = options.first_pose_covariance;
+}
+
 }  // namespace loopbench::ekf_internal

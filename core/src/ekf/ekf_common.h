@@ -1,18 +1,18 @@
 #pragma once
 
-// What EkfSlam2D and CekfSlam2D (the same filter, run on a local area) share: the noise of a measurement,
-// the step's prediction, the prediction and augmentation of a covariance, the Kalman gain of a joint
-// update with its noise floor, the checks of a step's link, the nonlinear Observe and the storage growth.
-// Internal to core/src/ekf and core/src/cekf.
+// The numerical parts EkfSlam2D and CekfSlam2D (the same filter, run on a local area) share besides their
+// base class (ekf/landmark_filter.h): the noise of a measurement, the step's prediction, the prediction and
+// augmentation of a covariance, the Kalman gain of a joint update with its noise floor, the checks of a
+// step's link and the storage growth. Internal to core/src/ekf and core/src/cekf.
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "loopbench/ekf/ekf_slam2d.h"
 #include "loopbench/geometry/se2.h"
-#include "loopbench/model/residuals.h"
 #include "loopbench/model/step.h"
 
 namespace loopbench::ekf_internal {
@@ -59,78 +59,25 @@ void ApplyGain(const KalmanGain& gain, Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref
 // std::invalid_argument ("<who>::Apply (pose p): ..., the <name> takes one link per step ...") otherwise.
 const PoseEdge* OdometryLink(const Step& step, int pose_id, const char* who, const char* name);
 
-// EkfSlam2D::Apply with the filter's Predict and Observe; *pose_id becomes the step's pose.
-template <class Filter>
-void ApplyWith(Filter& filter, const Step& step, int* pose_id, const char* who, const char* name) {
-  if (const PoseEdge* link = OdometryLink(step, *pose_id, who, name))
-    filter.Predict(link->measurement, link->information);
-  *pose_id = step.pose;
-  filter.Observe(step.observations);
-}
-
 // Throws std::invalid_argument ("<who>: negative landmark id") when an observation names one.
 void CheckLandmarkIds(const std::vector<Observation>& observations, const char* who);
-
-// The observation of a known landmark at the current mean as a linear block: innovation z - h(mean) = -e
-// (residuals.h), H = J_e.
-inline EkfUpdateBlock ObservationBlock(const SE2& pose, const Vector2& landmark, const Observation& o,
-                                       const Matrix2& covariance) {
-  EkfUpdateBlock b;
-  b.landmark = o.point;
-  b.innovation = -ObservationError(pose, landmark, o.measurement, &b.H_r, &b.H_l);
-  b.covariance = covariance;
-  return b;
-}
-
-// EkfSlam2D::Observe with the filter's primitives (HasLandmark, Landmark, pose, Update, AugmentLandmark):
-// landmarks known before the call are updated (jointly, or one update per observation), at the current
-// mean; first sightings are then added at the updated pose. A landmark seen twice in one call is added
-// once and updated with the other sighting.
-template <class Filter>
-void ObserveWith(Filter& filter, const std::vector<Observation>& observations, bool joint_update,
-                 const char* who) {
-  CheckLandmarkIds(observations, who);
-  std::vector<EkfUpdateBlock> known;
-  std::vector<const Observation*> fresh;
-  for (const Observation& o : observations) {
-    if (!filter.HasLandmark(o.point)) {
-      fresh.push_back(&o);
-      continue;
-    }
-    // At the current mean: unchanged within a joint update, the last update's result otherwise.
-    known.push_back(
-        ObservationBlock(filter.pose(), filter.Landmark(o.point), o, CovarianceOf(o.information, who)));
-    if (!joint_update) {
-      filter.Update(known);
-      known.clear();
-    }
-  }
-  if (joint_update) filter.Update(known);
-  std::vector<EkfUpdateBlock> again;
-  const SE2 updated = filter.pose();
-  for (const Observation* o : fresh) {
-    const Matrix2 R = CovarianceOf(o->information, who);
-    if (filter.HasLandmark(o->point)) {
-      again.push_back(ObservationBlock(updated, filter.Landmark(o->point), *o, R));
-      continue;
-    }
-    Matrix23 G_r;
-    Matrix2 G_z;
-    const Vector2 l = EkfInitialLandmark(updated, o->measurement, &G_r, &G_z);
-    filter.AugmentLandmark(o->point, l, G_r, G_z * R * G_z.transpose());
-  }
-  filter.Update(again);
-}
-
-// slot[id], -1 when id is negative or beyond it (the filters' landmark id -> index maps).
-inline int SlotOf(const std::vector<int>& slot, int id) {
-  return id < 0 || static_cast<std::size_t>(id) >= slot.size() ? -1 : slot[static_cast<std::size_t>(id)];
-}
 
 // Grows the storage (mean, cov) to hold `dimension` variables: new capacity max(dimension,
 // ceil(growth_factor * old)); the top-left `keep` entries are kept (none before the first allocation), the
 // new ones zeroed when `zero`, otherwise left uninitialised. Counts allocated, peak and reallocations.
 void GrowStorage(int dimension, Eigen::Index keep, double growth_factor, bool zero, Eigen::VectorXd* mean,
                  Eigen::MatrixXd* cov, EkfSummary* summary);
+
+// `options` when valid; throws std::invalid_argument ("<name>: <why>") otherwise.
+template <class Options>
+const Options& Validated(const Options& options, const char* name) {
+  if (std::string why; !options.IsValid(&why)) throw std::invalid_argument(std::string(name) + ": " + why);
+  return options;
+}
+
+// A new filter's storage: room for the pose and options.reserve_landmarks landmarks (GrowStorage), holding
+// the first pose and options.first_pose_covariance.
+void StartStorage(const EkfOptions& options, const SE2& first_pose, bool zero, Eigen::VectorXd* mean,
+                  Eigen::MatrixXd* cov, EkfSummary* summary);
 
 }  // namespace loopbench::ekf_internal

@@ -12,7 +12,6 @@
 
 namespace loopbench {
 
-using ekf_internal::PosePrediction;
 
 bool EkfOptions::IsValid(std::string* error) const {
   if (!first_pose_covariance.allFinite() ||
@@ -25,61 +24,38 @@ bool EkfOptions::IsValid(std::string* error) const {
   return true;
 }
 
-SE2 EkfPredictPose(const SE2& x, const SE2& odometry, Matrix3* J_new_x, Matrix3* J_new_e) {
-  const SE2 next = Compose(x, odometry, J_new_x, nullptr);
-  if (J_new_e) {
-    // d(X' v2t(e))/de at e = 0 (Compose's J_c_b with b = identity).
-    J_new_e->setIdentity();
-    J_new_e->topLeftCorner<2, 2>() = next.rotation();
-  }
-  return next;
-}
-
-Vector2 EkfInitialLandmark(const SE2& x, const Vector2& z, Matrix23* J_l_x, Matrix2* J_l_z) {
-  return TransformPoint(x, z, J_l_x, J_l_z);
-}
-
-EkfSlam2D::EkfSlam2D(const EkfOptions& options, const SE2& first_pose) : options_(options) {
-  if (std::string why; !options.IsValid(&why)) throw std::invalid_argument("EkfOptions: " + why);
-  Reserve(3 + 2 * options.reserve_landmarks);
-  mean_.head<3>() << first_pose.x(), first_pose.y(), first_pose.theta();
-  cov_.topLeftCorner<3, 3>() = options.first_pose_covariance;
-  summary_.state_dimension = dim_;
+EkfSlam2D::EkfSlam2D(const EkfOptions& options, const SE2& first_pose)
+    : LandmarkFilter("EkfSlam2D", "EKF", options.joint_update),
+      options_(ekf_internal::Validated(options, "EkfOptions")) {
+  ekf_internal::StartStorage(options, first_pose, /*zero=*/false, &mean_, &cov_, &summary_);
+  summary_.state_dimension = state_dimension();
   summary_.covariance_bytes = sizeof(double) * 9;
 }
 
 void EkfSlam2D::Reserve(int dimension) {
-  ekf_internal::GrowStorage(dimension, dim_, options_.growth_factor, /*zero=*/false, &mean_, &cov_,
-                            &summary_);
-}
-
-void EkfSlam2D::Predict(const SE2& odometry, const Matrix3& information) {
-  const PosePrediction p = ekf_internal::PredictionOf(pose(), odometry, information, "EkfSlam2D");
-  PredictPose(p.mean, p.F, p.Q);
+  ekf_internal::GrowStorage(dimension, state_dimension(), options_.growth_factor, /*zero=*/false, &mean_,
+                            &cov_, &summary_);
 }
 
 void EkfSlam2D::PredictPose(const Vector3& mean, const Matrix3& F, const Matrix3& Q) {
   mean_.head<3>() = mean;
-  ekf_internal::PredictCovariance(F, Q, cov_.topLeftCorner(dim_, dim_));
+  const int n = state_dimension();
+  ekf_internal::PredictCovariance(F, Q, cov_.topLeftCorner(n, n));
   ++summary_.predictions;
 }
 
 void EkfSlam2D::AugmentLandmark(int id, const Vector2& mean, const Matrix23& G_r, const Matrix2& noise) {
-  if (id < 0) throw std::invalid_argument("EkfSlam2D: negative landmark id");
-  if (HasLandmark(id)) throw std::invalid_argument("EkfSlam2D: landmark " + std::to_string(id) + " is known");
-  Reserve(dim_ + 2);
-  const int l = dim_;
+  CheckNewLandmark(id);
+  const int l = state_dimension();
+  Reserve(l + 2);
   mean_.segment<2>(l) = mean;
-  ekf_internal::AugmentCovariance(G_r, noise, cov_.topLeftCorner(dim_ + 2, dim_ + 2));
-  dim_ += 2;
-  if (static_cast<std::size_t>(id) >= slot_.size()) slot_.resize(static_cast<std::size_t>(id) + 1, -1);
-  slot_[static_cast<std::size_t>(id)] = l;
-  ids_.push_back(id);
+  ekf_internal::AugmentCovariance(G_r, noise, cov_.topLeftCorner(l + 2, l + 2));
+  AppendLandmark(id);
+  const int n = state_dimension();
   ++summary_.augmentations;
-  summary_.landmarks = static_cast<int>(ids_.size());
-  summary_.state_dimension = dim_;
-  summary_.covariance_bytes =
-      sizeof(double) * static_cast<std::size_t>(dim_) * static_cast<std::size_t>(dim_);
+  summary_.landmarks = static_cast<int>(landmark_ids().size());
+  summary_.state_dimension = n;
+  summary_.covariance_bytes = sizeof(double) * static_cast<std::size_t>(n) * static_cast<std::size_t>(n);
 }
 
 void EkfSlam2D::Update(const std::vector<EkfUpdateBlock>& blocks) {
@@ -89,27 +65,13 @@ void EkfSlam2D::Update(const std::vector<EkfUpdateBlock>& blocks) {
     at[i] = StateIndex(blocks[i].landmark);
     if (at[i] < 0) throw std::invalid_argument("EkfSlam2D: update of an unknown landmark");
   }
-  const ekf_internal::KalmanGain gain =
-      ekf_internal::GainOf(blocks, at, cov_.topLeftCorner(dim_, dim_), "EkfSlam2D");
-  ekf_internal::ApplyGain(gain, mean_.head(dim_), cov_.topLeftCorner(dim_, dim_));
+  const int n = state_dimension();
+  const ekf_internal::KalmanGain gain = ekf_internal::GainOf(blocks, at, cov_.topLeftCorner(n, n), who());
+  ekf_internal::ApplyGain(gain, mean_.head(n), cov_.topLeftCorner(n, n));
   summary_.floored_blocks += gain.floored_blocks;
   ++summary_.updates;
   summary_.update_rows += 2 * static_cast<std::int64_t>(blocks.size());
 }
-
-void EkfSlam2D::Apply(const Step& step) {
-  ekf_internal::ApplyWith(*this, step, &pose_id_, "EkfSlam2D", "EKF");
-}
-
-void EkfSlam2D::Observe(const std::vector<Observation>& observations) {
-  ekf_internal::ObserveWith(*this, observations, options_.joint_update, "EkfSlam2D");
-}
-
-SE2 EkfSlam2D::pose() const { return SE2(mean_(0), mean_(1), mean_(2)); }
-
-bool EkfSlam2D::HasLandmark(int id) const { return StateIndex(id) >= 0; }
-
-int EkfSlam2D::StateIndex(int id) const { return ekf_internal::SlotOf(slot_, id); }
 
 Vector2 EkfSlam2D::Landmark(int id) const {
   const int i = StateIndex(id);

@@ -10,7 +10,8 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "loopbench/ekf/ekf_slam2d.h"  // EkfOptions, EkfSummary, EkfUpdateBlock; the models
+#include "loopbench/ekf/ekf_slam2d.h"  // EkfOptions, EkfSummary
+#include "loopbench/ekf/landmark_filter.h"
 
 namespace loopbench {
 
@@ -48,21 +49,19 @@ struct CekfSummary : EkfSummary {
 // Cost: Predict O(|A0|), an update with q observations O(q k^2 + q k |A0|), a global update
 // O(|A0| n^2 + k |A0| n) (k = |A|, n = state dimension). Memory: the full covariance (8 n^2 bytes, as
 // the EKF's) plus O(k^2) auxiliaries.
-class CekfSlam2D {
+class CekfSlam2D final : public LandmarkFilter {
  public:
   // Throws std::invalid_argument when !options.IsValid().
   CekfSlam2D(const CekfOptions& options, const SE2& first_pose);
 
-  // As EkfSlam2D's (same models, same order of updates, same throws); Observe applies the area rule first.
-  void Predict(const SE2& odometry, const Matrix3& information);
-  void Observe(const std::vector<Observation>& observations);
-  void Apply(const Step& step);
+  // The area rule first, then LandmarkFilter::Observe on the area (every known landmark observed is in it).
+  void Observe(const std::vector<Observation>& observations) override;
 
-  // Linear-Gaussian primitives on the area, as EkfSlam2D's (Update with the EKF's noise floor on each
-  // block's covariance). Update() first switches to an area that also holds any inactive landmark it names.
-  void PredictPose(const Vector3& mean, const Matrix3& F, const Matrix3& Q);
-  void AugmentLandmark(int id, const Vector2& mean, const Matrix23& G_r, const Matrix2& noise);
-  void Update(const std::vector<EkfUpdateBlock>& blocks);
+  // The primitives on the area, as the EKF's (Update with the EKF's noise floor on each block's
+  // covariance). Update() first switches to an area that also holds any inactive landmark it names.
+  void PredictPose(const Vector3& mean, const Matrix3& F, const Matrix3& Q) override;
+  void AugmentLandmark(int id, const Vector2& mean, const Matrix23& G_r, const Matrix2& noise) override;
+  void Update(const std::vector<EkfUpdateBlock>& blocks) override;
 
   // The compressed global update, then a new area of the robot and `landmarks` (known ids; throws
   // std::invalid_argument otherwise). GlobalUpdate() keeps the current area's landmarks.
@@ -71,19 +70,14 @@ class CekfSlam2D {
   // True right after a global update (nothing pending): the stored full state is current.
   bool synchronized() const;
 
-  SE2 pose() const;
-  Vector3 pose_vector() const { return xa_.head<3>(); }
-  bool HasLandmark(int id) const;
+  Vector3 pose_vector() const override { return xa_.head<3>(); }
   bool IsActive(int id) const;
   // Current for the area's landmarks; for the others, as of the last global update.
-  Vector2 Landmark(int id) const;  // throws std::out_of_range when unknown
-  int StateIndex(int id) const;    // as EkfSlam2D's (the same numbers)
-  int state_dimension() const { return dim_; }
-  // The full current mean and covariance, equal to the EKF's. When !synchronized(), the pending global
-  // update is applied to a copy (O(|A0| n^2)).
-  Eigen::VectorXd mean() const;
-  Eigen::MatrixXd covariance() const;
-  const std::vector<int>& landmark_ids() const { return ids_; }
+  Vector2 Landmark(int id) const override;
+  // The full current mean and covariance, equal to the EKF's (the same state indices). When
+  // !synchronized(), the pending global update is applied to a copy (O(|A0| n^2)).
+  Eigen::VectorXd mean() const override;
+  Eigen::MatrixXd covariance() const override;
   // Landmark ids of the current area, in local order.
   std::vector<int> area_landmarks() const;
   const CekfSummary& summary() const { return summary_; }
@@ -103,14 +97,11 @@ class CekfSlam2D {
   void UpdateCounters();
 
   CekfOptions options_;
-  int dim_ = 3;         // state dimension, the area's new landmarks included
   int stored_dim_ = 3;  // the part of mean_ / cov_ written by the last global update
   Eigen::VectorXd mean_;
   Eigen::MatrixXd cov_;         // capacity x capacity; as of the last global update
-  std::vector<int> slot_;       // landmark id -> state index of its x, -1
   std::vector<int> local_;      // landmark id -> local index of its x in the area, -1
   std::vector<int> last_seen_;  // landmark id -> the Observe() call that last saw it
-  std::vector<int> ids_;
   // The area: local index -> state index (0..2 the robot), its mean and covariance; A0 and phi, psi, beta.
   std::vector<int> area_;
   std::vector<int> start_;
@@ -122,7 +113,6 @@ class CekfSlam2D {
   bool pending_ = false;  // local work since the last global update
   int observe_calls_ = 0;
   CekfSummary summary_;
-  int pose_id_ = -1;
 };
 
 nlohmann::json ToJson(const CekfOptions& options);
