@@ -16,8 +16,6 @@
 namespace loopbench::internal {
 namespace {
 
-constexpr std::string_view kWhitespace = " \t\r\n\v\f";
-
 std::string ValueLabel(const Record& record, std::size_t i, const char* what) {
   std::string label = record.tag() + ": value " + std::to_string(i);
   if (what != nullptr) label += std::string(" (") + what + ")";
@@ -64,7 +62,7 @@ bool RecordReader::Next(Record* record) {
     }
     record->line = line_;
     record->tokens.clear();
-    // One pass over the line; kWhitespace is ' ' and '\t' .. '\r'.
+    // One pass over the line; whitespace is ' ' and '\t' .. '\r' (\t \n \v \f \r).
     const auto space = [](char c) { return c == ' ' || (c >= '\t' && c <= '\r'); };
     const char* p = buffer_.data();
     const char* const end = p + buffer_.size();

@@ -3,14 +3,12 @@
 // by the cost model like a move and taken only when it lowers the worst-case cost, since it cannot be undone.
 
 #include <algorithm>
-#include <limits>
 
 #include "treemap/backend_internal.h"
 
 namespace loopbench {
 namespace {
 
-constexpr double kInfinity = std::numeric_limits<double>::infinity();
 // Improvements below this (modelled seconds) are noise, as for moves.
 constexpr double kEpsilon = 0.5e-9;
 
