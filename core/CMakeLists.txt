@@ -43,6 +43,7 @@ add_library(loopbench_core ${LOOPBENCH_CORE_TYPE}
   src/treemap/slam2d_driver.cc
   src/treemap/slam2d_relinearize.cc
   src/treemap/slam2d_rotation.cc
+  src/treemap/slam2d_revisits.cc
   src/treemap/solve.cc
   src/treemap/solve_json.cc
   src/ekf/ekf_slam2d.cc

@@ -71,12 +71,15 @@ struct LapStats {
 
 // Drives the laps, checking after every step that Optimize() does not raise the worst-case cost and, at
 // the end of laps 2 and 5, that the estimate is the dense solve of the driver's own leaves.
-std::vector<LapStats> Drive(bool sparsify) {
+std::vector<LapStats> Drive(bool sparsify, bool filter_revisits = false,
+                            Slam2DStats* driver_stats = nullptr) {
   const int laps = 5, per_lap = 150;
   Slam2DOptions options;
   options.optimize = false;  // Optimize() is called below, between the cost checks
   options.sparsify = sparsify;
   options.sparsification_distance = 2.0;
+  options.filter_revisits = filter_revisits;
+  options.settle_steps = per_lap / 2;
   Slam2DDriver driver(options);
   std::vector<LapStats> stats(laps);
   const std::vector<Step> steps = CircleLaps(laps, per_lap, 11);
@@ -100,6 +103,7 @@ std::vector<LapStats> Drive(bool sparsify) {
       }
     }
   }
+  if (driver_stats != nullptr) *driver_stats = driver.stats();
   return stats;
 }
 
@@ -116,6 +120,28 @@ TEST(TreemapLaps, SparsifiedTreeStaysWithTheMapAndExact) {
   const std::vector<LapStats> laps = Drive(true);
   EXPECT_LE(laps[4].leaves, 1.25 * laps[1].leaves) << Describe(laps);
   EXPECT_LE(laps[4].largest_node, 1.25 * laps[1].largest_node) << Describe(laps);
+}
+
+// With the revisit filter the tree keeps lap 2's couplings: the leaves and k stay, as sparsified alone, and
+// the filter is seen to drop measurements.
+TEST(TreemapLaps, RevisitFilterKeepsTheTreeAndStaysExact) {
+  Slam2DStats stats;
+  const std::vector<LapStats> laps = Drive(true, true, &stats);
+  EXPECT_LE(laps[4].leaves, 1.25 * laps[1].leaves) << Describe(laps);
+  EXPECT_LE(laps[4].largest_node, 1.25 * laps[1].largest_node) << Describe(laps);
+  EXPECT_GT(stats.revisit_observations_dropped + stats.revisit_links_dropped, 0);
+}
+
+TEST(TreemapLaps, RevisitFilterNeedsSparsification) {
+  Slam2DOptions options;
+  options.filter_revisits = true;
+  std::string why;
+  EXPECT_FALSE(options.IsValid(&why));
+  EXPECT_NE(why.find("filter_revisits needs sparsify"), std::string::npos) << why;
+  options.sparsify = true;
+  options.settle_steps = -1;
+  EXPECT_FALSE(options.IsValid(&why));
+  EXPECT_NE(why.find("settle_steps"), std::string::npos) << why;
 }
 
 // Without sparsification the leaf count stays too, but k does not: each lap leaves a pose shared by the

@@ -48,6 +48,10 @@ int main(int argc, char** argv) {
   app.add_option("--sparsification-distance", o.sparsification_distance,
                  "Path length (m) behind the robot before a pose may be sparsified")
       ->capture_default_str();
+  app.add_option("--settle-steps", o.settle_steps,
+                 "revisits variant: steps after which a landmark's couplings are settled (docs/treemap.md §1.9)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--first-pose-variance", o.first_pose_variance,
                  "Variance of each component of the prior on the first pose (the gauge)")
       ->capture_default_str();
@@ -61,7 +65,7 @@ int main(int argc, char** argv) {
   app.add_option("--loop-gap", o.loop_gap,
                  "Steps a landmark goes unseen before seeing it again closes a large loop")
       ->capture_default_str();
-  app.add_option("--variants", o.variants, "Variants to run: exact, default, sparsified")
+  app.add_option("--variants", o.variants, "Variants to run: exact, default, sparsified, revisits")
       ->delimiter(',')
       ->capture_default_str();
   bool no_optimum = false, no_fit = false;

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <utility>
 
 #include "loopbench/experiments/run_support.h"
 
@@ -57,7 +58,7 @@ std::string SummaryMarkdown(const json& building, const std::vector<json>& varia
   std::ostringstream md;
   md << "# Treemap on the building (" << building["input"].get<std::string>() << ")\n\n"
      << "Written by experiments/treemap_building; numbers from building.json and "
-        "{exact,default,sparsified}.json "
+        "{exact,default,sparsified,revisits}.json "
         "in this directory.\n\n";
   md << "| | seed (DLR, slides) |";
   for (const json& v : variants) md << " " << v["variant"].get<std::string>() << " |";
@@ -200,9 +201,14 @@ std::string SummaryMarkdown(const json& building, const std::vector<json>& varia
       if (v["variant"] == name) return v;
     return null;
   };
-  if (const json& loss = experiments::JsonAt(find("sparsified"), "/accuracy/loss_vs_default");
-      !loss.is_null()) {
-    md << "\nSparsification's loss against the default map: RMS landmark difference "
+  const std::pair<const char*, const char*> losses[] = {
+      {"sparsified", "Sparsification's loss"},
+      {"revisits", "Sparsification's and the revisit filter's loss"}};
+  for (const auto& [name, what] : losses) {
+    const json& loss = experiments::JsonAt(find(name), "/accuracy/loss_vs_default");
+    if (loss.is_null()) continue;
+    md << "\n"
+       << what << " against the default map: RMS landmark difference "
        << Number(experiments::JsonAt(loss, "/landmarks_vs_default/rms_m"), "%.5f") << " m (max "
        << Number(experiments::JsonAt(loss, "/landmarks_vs_default/max_m"), "%.5f")
        << " m); chi2 given the landmarks +"

@@ -101,6 +101,7 @@ bool Options::IsValid(std::string* error) const {
     return Invalid(error, "frame width and height must be even and in 16..16384");
   if (window < 0) return Invalid(error, "window must be >= 0");
   if (!(sparsification_distance >= 0)) return Invalid(error, "sparsification_distance must be >= 0");
+  if (settle_steps < 0) return Invalid(error, "settle_steps must be >= 0");
   if (!(join_factor >= 0)) return Invalid(error, "join_factor must be >= 0");
   if (!(rotate_joined >= 0) || !std::isfinite(rotate_joined))
     return Invalid(error, "rotate_joined must be finite and >= 0");
@@ -120,15 +121,16 @@ bool Options::IsValid(std::string* error) const {
   for (const std::string& name : variants) {
     if (std::none_of(std::begin(kVariants), std::end(kVariants),
                      [&](const VariantSpec& v) { return name == v.name; }))
-      return Invalid(error, "unknown variant (exact, default, sparsified)");
+      return Invalid(error, "unknown variant (exact, default, sparsified, revisits)");
   }
   return true;
 }
 
 LOOPBENCH_JSON_FIELDS(Options, seed, laps, corridors_first, in, truth, out_dir, window,
-                      sparsification_distance, join_factor, rotate_joined, rotate_max_leaves, rotate_checks,
-                      first_pose_variance, repetitions, exact_relinearizations, series_every, loop_gap,
-                      nonlinear_optimum, fit_cost_model, write_maps, frames_dir, frames_every, plan, variants)
+                      sparsification_distance, settle_steps, join_factor, rotate_joined, rotate_max_leaves,
+                      rotate_checks, first_pose_variance, repetitions, exact_relinearizations, series_every,
+                      loop_gap, nonlinear_optimum, fit_cost_model, write_maps, frames_dir, frames_every, plan,
+                      variants)
 
 json ToJson(const Options& o) {
   json j = o;
@@ -193,7 +195,6 @@ std::string Run(const Options& o) {
 
   std::vector<VariantResult> results;
   const VariantResult* def = nullptr;
-  VariantResult* sp = nullptr;
   for (const VariantSpec& v : kVariants) {
     if (std::find(o.variants.begin(), o.variants.end(), v.name) == o.variants.end()) continue;
     experiments::Progress("treemap_building", std::string("variant ") + v.name);
@@ -201,10 +202,13 @@ std::string Run(const Options& o) {
   }
   for (VariantResult& r : results) {
     if (r.record["variant"] == "default") def = &r;
-    if (r.record["variant"] == "sparsified") sp = &r;
   }
-  // What sparsification costs: the sparsified map against the default one (same run otherwise).
-  if (def != nullptr && sp != nullptr) {
+  // What sparsification (and the revisit filter) costs: that map against the default one (same run
+  // otherwise).
+  for (VariantResult& r : results) {
+    if (def == nullptr || !(r.record["variant"] == "sparsified" || r.record["variant"] == "revisits"))
+      continue;
+    VariantResult* sp = &r;
     json loss = {{"landmarks_vs_default", ToJson(PointDifference(sp->landmarks, def->landmarks))},
                  {"chi2_given_landmarks_increase", sp->chi2_given_landmarks - def->chi2_given_landmarks},
                  {"chi2_given_landmarks_relative_increase",

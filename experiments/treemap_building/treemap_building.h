@@ -33,6 +33,7 @@ struct Options {
   // The node factors' precision (TreemapOptions::storage).
   TreemapOptions::Storage storage = TreemapOptions::Storage::kDouble;
   double sparsification_distance = 4.0;  // m of path behind the robot (sparsified variant)
+  int settle_steps = 1000;               // revisits variant: steps before a landmark is settled
   double join_factor = 1.0;              // TreemapOptions::join_factor; 0 turns the optimiser's joins off
   double rotate_joined = 0.0;            // Slam2DOptions::rotate_joined_threshold (rad); 0 off
   int rotate_max_leaves = 0;             // Slam2DOptions::rotate_max_leaves; 0 no cap

@@ -34,7 +34,9 @@ Slam2DOptions DriverOptions(const VariantSpec& v, const Options& o) {
   d.backend.storage = o.storage;
   d.marginalize_poses = !v.keep_poses;
   d.sparsify = v.sparsify;
+  d.filter_revisits = v.filter_revisits;
   d.sparsification_distance = o.sparsification_distance;
+  d.settle_steps = o.settle_steps;
   d.backend.join = o.join_factor > 0;
   if (o.join_factor > 0) d.backend.join_factor = o.join_factor;
   d.first_pose_covariance = o.first_pose_variance * Matrix3::Identity();

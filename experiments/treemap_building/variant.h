@@ -31,14 +31,17 @@ struct VariantSpec {
   const char* name;
   bool keep_poses;
   bool sparsify;
+  bool filter_revisits;
   const char* description;
 };
 
 inline constexpr VariantSpec kVariants[] = {
-    {"exact", true, false, "every pose kept (nothing marginalisable, so no joins), no sparsification"},
-    {"default", false, false, "old poses marginalised by joins (the 2DL driver), no sparsification"},
-    {"sparsified", false, true,
-     "old poses marginalised by joins, pose sparsification (docs/treemap.md §1.10)"}};
+    {"exact", true, false, false, "every pose kept (nothing marginalisable, so no joins), no sparsification"},
+    {"default", false, false, false, "old poses marginalised by joins (the 2DL driver), no sparsification"},
+    {"sparsified", false, true, false,
+     "old poses marginalised by joins, pose sparsification (docs/treemap.md §1.10)"},
+    {"revisits", false, true, true,
+     "sparsified, and revisits filtered to keep the map's couplings (docs/treemap.md §1.9)"}};
 
 // Ceres' nonlinear optimum of the same data, shared by the variants (the truth is in Input).
 struct Reference {

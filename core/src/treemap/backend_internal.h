@@ -51,6 +51,7 @@ class Treemap::Impl {
   void RemoveLeaf(int id);
   void Reserve(int variables, int leaves);
   void SetMarginalizable(int variable);
+  void SetSettled(int variable);
   void SetIntegrable(int leaf_id, bool integrable);
   int JoinSubtree(int node);
   bool SparsifyOut(const std::vector<int>& variables);
@@ -170,6 +171,9 @@ class Treemap::Impl {
   void PlaceNewLeaf(int leaf_node);
   bool KlRun(int lca);
   bool Joinable(int a, int b) const;
+  std::vector<int> KeptVariables(int leaf_node) const;
+  bool HeldByAnotherLeaf(const std::vector<int>& variables, int a, int b) const;
+  bool KeepsSettledCouplings(int a, int b) const;
   int JoinedVariables(int node) const;
   double JoinedLeafCost(int node) const;
   double WorstCostWith(int node, double worst, int top) const;
@@ -194,6 +198,7 @@ class Treemap::Impl {
   std::vector<int> total_;            // variable -> number of leaves using it
   std::vector<int> elim_node_;        // variable -> node that eliminates it
   std::vector<char> marginalizable_;  // variable -> may be dropped by a join
+  std::vector<char> settled_;         // variable -> SetSettled (empty until the first call)
   std::vector<char> mark_;            // per-node scratch, all zero between calls
   std::deque<int> queue_;             // nodes to optimise, FIFO
   std::vector<int> touched_;          // nodes whose lists were recomputed while recording_

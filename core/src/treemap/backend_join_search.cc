@@ -3,6 +3,7 @@
 // by the cost model like a move and taken only when it lowers the worst-case cost, since it cannot be undone.
 
 #include <algorithm>
+#include <iterator>
 
 #include "treemap/backend_internal.h"
 
@@ -26,10 +27,57 @@ bool Treemap::Impl::Joinable(int a, int b) const {
                        [&](int v) { return marginalizable_[v] != 0; });
   };
   if (!holds_marginalizable(x) && !holds_marginalizable(y)) return false;
+  bool shared = false;
   for (const auto& [v, count] : x.passed) {
-    if (PassedCount(y.passed, v) > 0) return true;
+    if (PassedCount(y.passed, v) > 0) {
+      shared = true;
+      break;
+    }
+  }
+  return shared && (settled_.empty() || KeepsSettledCouplings(a, b));
+}
+
+// A leaf's variables a join keeps (those not marginalisable: landmarks), sorted.
+std::vector<int> Treemap::Impl::KeptVariables(int leaf_node) const {
+  std::vector<int> kept;
+  for (int v : nodes_[leaf_node].leaf.variables) {
+    if (!marginalizable_[v]) kept.push_back(v);
+  }
+  std::sort(kept.begin(), kept.end());
+  return kept;
+}
+
+// Whether an integrable leaf other than a and b holds every one of `variables` (sorted, not empty).
+bool Treemap::Impl::HeldByAnotherLeaf(const std::vector<int>& variables, int a, int b) const {
+  for (int id : LeavesUsing(variables.front())) {
+    const int node = leaf_node_[id];
+    if (node == a || node == b || !nodes_[node].integrable) continue;
+    const std::vector<int> held = KeptVariables(node);
+    if (std::includes(held.begin(), held.end(), variables.begin(), variables.end())) return true;
   }
   return false;
+}
+
+// The settled-variable rule (SetSettled): joining leaves a and b must not put a settled variable of the
+// smaller one into the larger, where another integrable leaf also uses it, unless one leaf's kept variables
+// hold the other's or a third leaf holds them all. So revisits keep the couplings the map already has
+// instead of merging leaves into ever larger ones (docs/treemap.md §1.9).
+bool Treemap::Impl::KeepsSettledCouplings(int a, int b) const {
+  std::vector<int> small = KeptVariables(a), large = KeptVariables(b);
+  if (small.size() > large.size()) std::swap(small, large);
+  if (std::includes(large.begin(), large.end(), small.begin(), small.end())) return true;
+  std::vector<int> joined;
+  std::set_union(small.begin(), small.end(), large.begin(), large.end(), std::back_inserter(joined));
+  if (HeldByAnotherLeaf(joined, a, b)) return true;
+  for (int v : small) {
+    if (v >= static_cast<int>(settled_.size()) || !settled_[v]) continue;
+    if (std::binary_search(large.begin(), large.end(), v)) continue;
+    for (int id : LeavesUsing(v)) {
+      const int node = leaf_node_[id];
+      if (node != a && node != b && nodes_[node].integrable) return false;
+    }
+  }
+  return true;
 }
 
 // A node over two leaves, priced as the one leaf joining them would be: its stacked variables, plus what

@@ -39,7 +39,8 @@ void Treemap::Impl::CountMemory(TreemapStats* s) const {
   }
   // Per variable, per leaf id, per free node.
   bookkeeping +=
-      Bytes(total_) + Bytes(elim_node_) + Bytes(marginalizable_) + Bytes(leaf_node_) + Bytes(free_nodes_);
+      Bytes(total_) + Bytes(elim_node_) + Bytes(marginalizable_) + Bytes(settled_) + Bytes(leaf_node_) +
+      Bytes(free_nodes_);
   spare += sizeof(Node) * (nodes_.capacity() - nodes_.size()) + Spare(total_) + Spare(elim_node_) +
            Spare(marginalizable_) + Spare(leaf_node_) + Spare(free_nodes_);
   // Scratch, as allocated: the passes' and the optimiser's (its queue, saved lists, touched nodes).

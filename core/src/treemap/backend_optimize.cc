@@ -43,6 +43,13 @@ void Treemap::Impl::SetMarginalizable(int variable) {
   marginalizable_[variable] = 1;
 }
 
+void Treemap::Impl::SetSettled(int variable) {
+  if (variable < 0) throw std::invalid_argument("treemap: negative variable id");
+  EnsureVariable(variable);
+  if (variable >= static_cast<int>(settled_.size())) settled_.resize(total_.size(), 0);
+  settled_[variable] = 1;
+}
+
 void Treemap::Impl::SetIntegrable(int leaf_id, bool integrable) {
   const int node = LeafNode(leaf_id);
   if (node < 0) throw std::out_of_range("treemap: no leaf " + std::to_string(leaf_id));

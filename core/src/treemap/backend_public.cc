@@ -39,6 +39,7 @@ void Treemap::UpdateLeaf(int id, TreemapLeaf leaf) { impl_->UpdateLeaf(id, std::
 void Treemap::RemoveLeaf(int id) { impl_->RemoveLeaf(id); }
 void Treemap::Reserve(int variables, int leaves) { impl_->Reserve(variables, leaves); }
 void Treemap::SetMarginalizable(int variable) { impl_->SetMarginalizable(variable); }
+void Treemap::SetSettled(int variable) { impl_->SetSettled(variable); }
 void Treemap::SetIntegrable(int leaf_id, bool integrable) { impl_->SetIntegrable(leaf_id, integrable); }
 int Treemap::JoinSubtree(int node) { return impl_->JoinSubtree(node); }
 bool Treemap::SparsifyOut(const std::vector<int>& variables) { return impl_->SparsifyOut(variables); }

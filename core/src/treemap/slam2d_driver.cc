@@ -47,6 +47,8 @@ bool Slam2DOptions::IsValid(std::string* error) const {
   }
   if (relinearize_max_leaves < 0) return fail("relinearize_max_leaves must be >= 0");
   if (relinearize_rounds < 1) return fail("relinearize_rounds must be >= 1");
+  if (filter_revisits && !sparsify) return fail("filter_revisits needs sparsify");
+  if (settle_steps < 0) return fail("settle_steps must be >= 0");
   if (!(rotate_joined_threshold >= 0.0) || !std::isfinite(rotate_joined_threshold)) {
     return fail("rotate_joined_threshold must be finite and >= 0");
   }
@@ -168,6 +170,7 @@ const Slam2DStepRecord& Slam2DDriver::Step(const loopbench::Step& step) {
     const int lv = NewVariables(2, 2 * obs.point + 1, step.level);
     GrowTo(&landmark_var_, obs.point, -1);
     landmark_var_[obs.point] = lv;
+    if (options_.filter_revisits) unsettled_.emplace_back(counts_.steps, lv);
     const Vector2 l = TransformPoint(x, obs.measurement);  // the measured relative position (§4)
     estimate_[lv] = l.x();
     estimate_[lv + 1] = l.y();
@@ -180,6 +183,10 @@ const Slam2DStepRecord& Slam2DDriver::Step(const loopbench::Step& step) {
   if (gauge && rotating && !step.observations.empty()) gauge_leaf_ = AddGaugeLeaf(pv, x, step.first_pose);
   const bool prior_here = gauge && gauge_leaf_ < 0;
   RawLeaf raw{step.pose, prior_here, step.first_pose, step.links, step.observations, {}, {}, {}, {}, 0.0};
+  if (options_.filter_revisits && !gauge) {
+    FilterRevisit(&raw);
+    SettleLandmarks();
+  }
   const bool gauge_here = prior_here && rotating;
   const int id = treemap_.AddLeaf(Relinearize(&raw), options_.window == 0 && !gauge_here);
   if (gauge_here) gauge_leaf_ = id;

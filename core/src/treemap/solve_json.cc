@@ -30,9 +30,11 @@ nlohmann::json ToJson(const TreemapStats& s) { return s; }
 LOOPBENCH_JSON_FIELDS(TreemapCostModel, c0, c1, c2, c3, bookkeeping, bookkeeping_per_variable)
 LOOPBENCH_JSON_FIELDS(Slam2DOptions, window, optimize, sparsify, sparsification_distance, keep_measurements,
                       relinearize_threshold, relinearize_error, relinearize_max_drift, relinearize_max_leaves,
-                      relinearize_rounds, rotate_joined_threshold, rotate_max_leaves, rotate_checks_per_step)
+                      relinearize_rounds, rotate_joined_threshold, rotate_max_leaves, rotate_checks_per_step,
+                      filter_revisits, settle_steps)
 LOOPBENCH_JSON_FIELDS(Slam2DStats, steps, poses, landmarks, links, observations, relinearizations,
-                      drift_relinearizations, drift_checks, rotated_leaves, dropped_poses, sparsified_poses)
+                      drift_relinearizations, drift_checks, rotated_leaves, dropped_poses, sparsified_poses,
+                      revisit_observations_dropped, revisit_links_dropped)
 LOOPBENCH_JSON_FIELDS(Slam2DStepRecord, step, pose, level, leaves, estimated_variables, bookkeeping_seconds,
                       relinearize_seconds, update_seconds, estimate_seconds, height, largest_node,
                       memory_bytes, worst_case_cost)

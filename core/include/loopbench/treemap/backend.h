@@ -142,6 +142,11 @@ class Treemap {
   // A variable that a join may drop for good once no leaf outside the joined subtree uses it (an old
   // pose; CAN_BE_MARGINALIZED_OUT, §1.2). Permanent.
   void SetMarginalizable(int variable);
+  // A variable whose couplings are settled (a landmark the map has held for a while, docs/treemap.md §1.9):
+  // the optimiser's joins no longer spread it into a leaf that does not hold it, unless another leaf
+  // already holds all of the pair's kept variables or no other integrable leaf uses it. Permanent; without
+  // settled variables the joins are unrestricted.
+  void SetSettled(int variable);
   // Whether a leaf may be joined (CAN_BE_INTEGRATED; the driver clears it inside its relinearisation
   // window). New leaves are integrable.
   void SetIntegrable(int leaf_id, bool integrable);

@@ -38,6 +38,12 @@ struct Slam2DOptions {
   // Pose sparsification (§1.10) from the backend's hook. Needs Treemap::SparsifyOut.
   bool sparsify = false;
   double sparsification_distance = 4.0;  // m of odometric path behind the current pose
+  // Revisits keep the map's couplings (docs/treemap.md §1.9; needs sparsify): a step whose landmarks all
+  // sit in leaves outside the window keeps only its observations of the landmarks of the leaf holding most
+  // of them (at least two), and drops its links when that leaf lacks a landmark the previous such step kept;
+  // landmarks first seen settle_steps steps ago are settled (Treemap::SetSettled). Loses those measurements.
+  bool filter_revisits = false;
+  int settle_steps = 1000;
   enum class StepEstimate {
     kLevel,   // the current level's variables and the window's (every variable when only level 0 is used)
     kWindow,  // the window's variables only
@@ -126,6 +132,8 @@ struct Slam2DStats {
   std::int64_t rotated_leaves = 0;          // joined leaves rotated (rotate_joined_threshold)
   int dropped_poses = 0;                    // no leaf uses them any more (marginalised or sparsified)
   int sparsified_poses = 0;
+  std::int64_t revisit_observations_dropped = 0;  // filter_revisits
+  std::int64_t revisit_links_dropped = 0;
   TreemapStats backend;
 };
 
@@ -235,6 +243,9 @@ class Slam2DDriver {
   std::vector<int> LandmarksOf(int leaf_id) const;
   void OnSparsificationCandidates(const std::vector<int>& candidates);
   void ForgetJoinedLeaves();
+  // filter_revisits (slam2d_revisits.cc).
+  void FilterRevisit(RawLeaf* raw);
+  void SettleLandmarks();
   // rotate_joined_threshold (slam2d_rotation.cc).
   struct JoinedFrame {
     std::vector<int> xs;  // the first ids of the leaf's positions (x; y is the next id)
@@ -275,6 +286,10 @@ class Slam2DDriver {
   // step's estimate and any made since carry counts_.steps - 1 while a step rotates).
   std::vector<int> fresh_;
   int gauge_leaf_ = -1;  // the prior's own leaf (rotate_joined_threshold)
+  // filter_revisits: the landmarks the previous step kept (empty when it was not filtered), and the
+  // landmarks' first scalar ids not settled yet with the step that first saw them, oldest first.
+  std::vector<int> revisit_points_;
+  std::deque<std::pair<int, int>> unsettled_;
   int last_pose_ = -1;
   int next_var_ = 0;
   Slam2DStats counts_;
