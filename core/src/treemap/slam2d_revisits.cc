@@ -1,7 +1,7 @@
 // The 2-D driver's revisit filter (Slam2DOptions::filter_revisits, docs/treemap.md §1.9): a step that sees
-// only landmarks the map already holds keeps its observations of one leaf's landmarks, and its link only
-// when that leaf also holds the previous step's, so that driving the same map again adds information
-// inside the leaves instead of couplings between them.
+// only landmarks the map already holds keeps its observations of one leaf's landmarks, and its links only
+// when that leaf also holds the landmarks the last such step kept, so that driving the same map again adds
+// information inside the leaves instead of couplings between them.
 
 #include <algorithm>
 #include <map>
@@ -13,12 +13,13 @@ namespace loopbench {
 
 void Slam2DDriver::FilterRevisit(RawLeaf* raw) {
   constexpr int kMinKept = 2;  // observations that still fix the pose against the leaf's landmarks
-  std::vector<int> previous;
-  previous.swap(revisit_points_);  // stays empty unless this step is filtered
-  std::map<int, int> votes;        // leaf id -> the step's landmarks it holds
+  std::map<int, int> votes;    // leaf id -> the step's landmarks it holds
   std::vector<std::vector<int>> holders;
   for (const Observation& obs : raw->observations) {
-    if (landmark_var_[obs.point] > pose_var_[raw->pose]) return;  // first seen in this step
+    if (landmark_var_[obs.point] > pose_var_[raw->pose]) {  // first seen in this step: exploring
+      revisit_points_.clear();
+      return;
+    }
     std::vector<int> leaves = treemap_.LeavesUsing(landmark_var_[obs.point]);
     std::erase_if(leaves,
                   [&](int id) { return std::find(window_.begin(), window_.end(), id) != window_.end(); });
@@ -40,7 +41,7 @@ void Slam2DDriver::FilterRevisit(RawLeaf* raw) {
   counts_.revisit_observations_dropped += static_cast<std::int64_t>(raw->observations.size() - kept.size());
   raw->observations = std::move(kept);
   // The previous pose would be shared by the leaves of two parts of the map: cut the odometry there.
-  const bool moved_on = std::any_of(previous.begin(), previous.end(), [&](int point) {
+  const bool moved_on = std::any_of(revisit_points_.begin(), revisit_points_.end(), [&](int point) {
     const std::vector<int> leaves = treemap_.LeavesUsing(landmark_var_[point]);
     return std::find(leaves.begin(), leaves.end(), home) == leaves.end();
   });
@@ -48,6 +49,7 @@ void Slam2DDriver::FilterRevisit(RawLeaf* raw) {
     counts_.revisit_links_dropped += static_cast<std::int64_t>(raw->links.size());
     raw->links.clear();
   }
+  revisit_points_.clear();
   for (const Observation& obs : raw->observations) revisit_points_.push_back(obs.point);
 }
 

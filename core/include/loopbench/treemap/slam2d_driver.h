@@ -40,7 +40,7 @@ struct Slam2DOptions {
   double sparsification_distance = 4.0;  // m of odometric path behind the current pose
   // Revisits keep the map's couplings (docs/treemap.md §1.9; needs sparsify): a step whose landmarks all
   // sit in leaves outside the window keeps only its observations of the landmarks of the leaf holding most
-  // of them (at least two), and drops its links when that leaf lacks a landmark the previous such step kept;
+  // of them (at least two), and drops its links when that leaf lacks a landmark the last such step kept;
   // landmarks first seen settle_steps steps ago are settled (Treemap::SetSettled). Loses those measurements.
   bool filter_revisits = false;
   int settle_steps = 1000;
@@ -286,8 +286,8 @@ class Slam2DDriver {
   // step's estimate and any made since carry counts_.steps - 1 while a step rotates).
   std::vector<int> fresh_;
   int gauge_leaf_ = -1;  // the prior's own leaf (rotate_joined_threshold)
-  // filter_revisits: the landmarks the previous step kept (empty when it was not filtered), and the
-  // landmarks' first scalar ids not settled yet with the step that first saw them, oldest first.
+  // filter_revisits: the landmarks the last filtered step kept (cleared by a step that sees a new one), and
+  // the landmarks' first scalar ids not settled yet with the step that first saw them, oldest first.
   std::vector<int> revisit_points_;
   std::deque<std::pair<int, int>> unsettled_;
   int last_pose_ = -1;
