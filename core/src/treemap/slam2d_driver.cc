@@ -184,8 +184,8 @@ const Slam2DStepRecord& Slam2DDriver::Step(const loopbench::Step& step) {
   const bool prior_here = gauge && gauge_leaf_ < 0;
   RawLeaf raw{step.pose, prior_here, step.first_pose, step.links, step.observations, {}, {}, {}, {}, 0.0};
   if (options_.filter_revisits && !gauge) {
-    FilterRevisit(&raw);
     SettleLandmarks();
+    FilterRevisit(&raw);
   }
   const bool gauge_here = prior_here && rotating;
   const int id = treemap_.AddLeaf(Relinearize(&raw), options_.window == 0 && !gauge_here);

@@ -1,7 +1,7 @@
 // The 2-D driver's revisit filter (Slam2DOptions::filter_revisits, docs/treemap.md §1.9): a step that sees
-// only landmarks the map already holds keeps its observations of one leaf's landmarks, and its links only
-// when that leaf also holds the landmarks the last such step kept, so that driving the same map again adds
-// information inside the leaves instead of couplings between them.
+// only settled landmarks (first seen settle_steps ago) keeps its observations of one leaf's landmarks, and
+// its links only when that leaf also holds the landmarks the last such step kept, so that driving the same
+// map again adds information inside the leaves instead of couplings between them.
 
 #include <algorithm>
 #include <map>
@@ -20,6 +20,9 @@ void Slam2DDriver::FilterRevisit(RawLeaf* raw) {
       revisit_points_.clear();
       return;
     }
+    // Not settled yet (ids grow with time, so the oldest unsettled id bounds them): the map is still being
+    // built around it, and what exploration measures, loop closures included, is kept whole.
+    if (!unsettled_.empty() && landmark_var_[obs.point] >= unsettled_.front().second) return;
     std::vector<int> leaves = treemap_.LeavesUsing(landmark_var_[obs.point]);
     std::erase_if(leaves,
                   [&](int id) { return std::find(window_.begin(), window_.end(), id) != window_.end(); });

@@ -38,10 +38,11 @@ struct Slam2DOptions {
   // Pose sparsification (§1.10) from the backend's hook. Needs Treemap::SparsifyOut.
   bool sparsify = false;
   double sparsification_distance = 4.0;  // m of odometric path behind the current pose
-  // Revisits keep the map's couplings (docs/treemap.md §1.9; needs sparsify): a step whose landmarks all
-  // sit in leaves outside the window keeps only its observations of the landmarks of the leaf holding most
-  // of them (at least two), and drops its links when that leaf lacks a landmark the last such step kept;
-  // landmarks first seen settle_steps steps ago are settled (Treemap::SetSettled). Loses those measurements.
+  // Revisits keep the map's couplings (docs/treemap.md §1.9; needs sparsify). A landmark first seen
+  // settle_steps steps ago is settled (Treemap::SetSettled). A step that sees only settled landmarks, all in
+  // leaves outside the window, keeps only its observations of the landmarks of the leaf holding most of
+  // them (at least two), and drops its links when that leaf lacks a landmark the last such step kept.
+  // Loses those measurements.
   bool filter_revisits = false;
   int settle_steps = 1000;
   enum class StepEstimate {
