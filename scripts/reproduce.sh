@@ -8,7 +8,7 @@
 #   scripts/reproduce.sh --quick [--out DIR] [--only ...]   each step at its quick scale into DIR (default
 #                                                           out/reproduce-quick); results/ is not touched
 #
-# Steps: olson2006 treemap_building corridors_first laps pose_graphs million_loop million_loop_rotated
+# Steps: olson2006 treemap_building corridors_first laps laps20 pose_graphs million_loop million_loop_rotated
 #   complexity solver_speed bench figures.
 # The full run refuses a tree with uncommitted changes (--allow-dirty overrides, and the provenance then
 # says -dirty); --quick warns. Public data files come from LOOPBENCH_DATA (default ../shared/data); steps
@@ -118,8 +118,14 @@ treemap_building() {
 laps() {
   local laps=10
   [ "$quick" = yes ] && laps=2
-  "$b/experiments/treemap_building/treemap_building" --laps $laps --variants default,sparsified --repetitions 0 \
-    --no-cost-fit --series-every 50 --out "$r/treemap_building/laps" >/dev/null
+  "$b/experiments/treemap_building/treemap_building" --laps $laps --variants default,sparsified,revisits \
+    --repetitions 0 --no-cost-fit --series-every 50 --out "$r/treemap_building/laps" >/dev/null
+}
+laps20() {  # does the revisit filter keep the tree flat for longer? (docs/treemap.md §1.9)
+  local laps=20
+  [ "$quick" = yes ] && laps=3
+  "$b/experiments/treemap_building/treemap_building" --laps $laps --variants sparsified,revisits --repetitions 0 \
+    --no-cost-fit --no-optimum --series-every 50 --out "$r/treemap_building/laps20" >/dev/null
 }
 
 pose_graphs() {
@@ -180,6 +186,7 @@ step olson2006 olson2006
 step treemap_building treemap_building
 step corridors_first building /corridors_first --corridors-first
 step laps laps
+step laps20 laps20
 step pose_graphs pose_graphs
 step million_loop million_loop
 step million_loop_rotated million_loop_rotated
