@@ -367,6 +367,38 @@ TEST(TreemapOptimizer, JoinsLeavesOnlyWhenTheJoinedLeafIsCheaper) {
   EXPECT_EQ(joins({10, 11}, {20, 21}, off), std::make_pair(std::int64_t{0}, 2));
 }
 
+// Settled variables (SetSettled) keep their couplings. Two leaves share an old pose; each also holds a
+// young landmark and a pair of landmarks that two older leaves hold as well. While the pairs are young the
+// two leaves are joined (the pose dropped), coupling the pairs in one leaf; once they are settled, no leaf
+// comes to hold both pairs.
+TEST(TreemapOptimizer, JoinsNoSettledLandmarkIntoALeafThatLacksIt) {
+  auto leaves_coupling_the_pairs = [](bool settle) {
+    std::mt19937_64 rng(3);
+    Treemap t;
+    for (int v : {0, 1, 2}) t.SetMarginalizable(v);  // the shared pose
+    if (settle) {
+      for (int v : {10, 11, 20, 21}) t.SetSettled(v);
+    }
+    for (std::vector<int> older :
+         {std::vector<int>{10, 11, 12, 13}, {10, 11, 14, 15}, {20, 21, 22, 23}, {20, 21, 24, 25}}) {
+      t.AddLeaf(RandomLeaf(older, 5, rng));
+    }
+    const int a = t.AddLeaf(RandomLeaf({0, 1, 2, 10, 11, 30}, 7, rng), false);
+    const int b = t.AddLeaf(RandomLeaf({0, 1, 2, 20, 21, 31}, 7, rng), false);
+    t.SetIntegrable(a, true);
+    t.SetIntegrable(b, true);
+    t.Optimize();
+    int both = 0;
+    for (int id : t.LeafIds()) {
+      const std::vector<int>& v = t.LeafVariables(id);
+      both += std::count(v.begin(), v.end(), 10) > 0 && std::count(v.begin(), v.end(), 20) > 0;
+    }
+    return both;
+  };
+  EXPECT_EQ(leaves_coupling_the_pairs(false), 1);
+  EXPECT_EQ(leaves_coupling_the_pairs(true), 0);
+}
+
 TEST(TreemapCostModel, FitRecoversAKnownCubic) {
   TreemapCostModel truth;
   truth.c0 = 2e-6, truth.c1 = 1e-6, truth.c2 = 5e-8, truth.c3 = 2e-9;
