@@ -75,6 +75,10 @@ TEST(Cli, BadUsageExitsTwo) {
   EXPECT_EQ(RunCli("solve --engine sgd --max-iterations 5 --in " + in).exit_code, 2);
   EXPECT_EQ(RunCli("solve --engine sgd --seconds nan --in " + in).exit_code, 2);
   EXPECT_EQ(RunCli("solve --engine sgd --max-iterations 5 --polish --in " + in).exit_code, 0);
+  const Result filter = RunCli("solve --engine treemap --filter-revisits --in " + in);
+  EXPECT_EQ(filter.exit_code, 2);
+  EXPECT_NE(filter.err.find("filter_revisits needs sparsify"), std::string::npos) << filter.err;
+  EXPECT_EQ(RunCli("solve --engine treemap --sparsify --settle-steps -1 --in " + in).exit_code, 2);
 }
 
 TEST(Cli, SolveWritesAReportWithTheAgreedKeys) {
@@ -256,16 +260,18 @@ TEST(Cli, TreemapSolveWritesTheReportKeysAndAPerStepTrace) {
 TEST(Cli, QualityJudgesTheResultAndTheInputAgainstTheOptimum) {
   const std::string dir = Temp("quality_world"), report = Temp("quality_report.json");
   ASSERT_EQ(RunCli("generate small --poses 40 --landmarks 8 --seed 2 --out " + dir).exit_code, 0);
-  const Result r = RunCli("solve --engine treemap --relinearize 5 --quality --in " + dir + "/world.g2o --truth " +
-                          dir + "/truth.g2o --report " + report);
+  const Result r = RunCli("solve --engine treemap --relinearize 5 --quality --in " + dir +
+                          "/world.g2o --truth " + dir + "/truth.g2o --report " + report);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(Slurp(report)), &q = j["quality"];
   EXPECT_EQ(q["engine"]["dof"], 3 * (j["poses"].get<int>() - 1) + 2 * j["points"].get<int>());
   EXPECT_NEAR(q["engine"]["delta_chi2"].get<double>(), 0.0, 1e-6 * q["optimum"]["chi2_star"].get<double>());
   EXPECT_GT(q["input_estimate"]["delta_chi2"].get<double>(), 1.0);
-  EXPECT_GT(q["input_estimate"]["rms_to_optimum_m"].get<double>(), q["engine"]["rms_to_optimum_m"].get<double>());
+  EXPECT_GT(q["input_estimate"]["rms_to_optimum_m"].get<double>(),
+            q["engine"]["rms_to_optimum_m"].get<double>());
   EXPECT_TRUE(q["engine"]["rms_to_truth_m"].is_number());
-  EXPECT_EQ(RunCli("solve --engine sgd --truth " + dir + "/truth.g2o --in " + dir + "/world.g2o").exit_code, 2);
+  EXPECT_EQ(RunCli("solve --engine sgd --truth " + dir + "/truth.g2o --in " + dir + "/world.g2o").exit_code,
+            2);
 }
 
 // The EKF through the command: a landmark world driven once (no loop closures) solves; a pose graph with
@@ -276,10 +282,11 @@ TEST(Cli, EkfSolvesAnOdometryLandmarkWorldAndRejectsLoops) {
   const std::string loops = dir + "/world.g2o";
   EXPECT_EQ(RunCli("solve --engine ekf --in " + loops).exit_code, 2);
   const std::string line = Temp("ekf_line.g2o");
-  std::ofstream(line) << "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1.1 0 0\nVERTEX_SE2 2 2.05 0.1 0\nVERTEX_XY 3 1.5 1.2\n"
-                         "EDGE_SE2 0 1 1 0 0 100 0 0 100 0 100\nEDGE_SE2 1 2 1 0 0 100 0 0 100 0 100\n"
-                         "EDGE_SE2_XY 0 3 1.5 1 10 0 10\nEDGE_SE2_XY 1 3 0.5 1 10 0 10\n"
-                         "EDGE_SE2_XY 2 3 -0.5 1 10 0 10\n";
+  std::ofstream(line)
+      << "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1.1 0 0\nVERTEX_SE2 2 2.05 0.1 0\nVERTEX_XY 3 1.5 1.2\n"
+         "EDGE_SE2 0 1 1 0 0 100 0 0 100 0 100\nEDGE_SE2 1 2 1 0 0 100 0 0 100 0 100\n"
+         "EDGE_SE2_XY 0 3 1.5 1 10 0 10\nEDGE_SE2_XY 1 3 0.5 1 10 0 10\n"
+         "EDGE_SE2_XY 2 3 -0.5 1 10 0 10\n";
   const Result r = RunCli("solve --engine ekf --in " + line + " --report " + report);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(Slurp(report));

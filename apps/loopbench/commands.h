@@ -40,6 +40,8 @@ struct SolveCommandOptions {
   std::uint64_t seed = 1;             // sgd: shuffle seed
   int window = 3;                     // treemap: leaves kept relinearisable
   bool sparsify = false;              // treemap: pose sparsification
+  bool filter_revisits = false;       // treemap: the revisit filter (needs sparsify)
+  int settle_steps = 1000;            // treemap: steps before a landmark is settled
   int relinearize = 0;                // treemap: Gauss-Newton passes after the last step
   // treemap: relinearise leaves that drifted past this each step (0 off)
   double relinearize_threshold = 0;

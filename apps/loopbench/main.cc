@@ -94,6 +94,13 @@ void AddTreemapOptions(CLI::App* solve_cmd, SolveCommandOptions* solve) {
   Checked(solve_cmd, "--window", solve->window, "treemap: newest leaves relinearised every step",
           CLI::NonNegativeNumber);
   solve_cmd->add_flag("--sparsify", solve->sparsify, "treemap: sparsify old poses (>= 4 m behind)");
+  solve_cmd->add_flag(
+      "--filter-revisits", solve->filter_revisits,
+      "treemap, with --sparsify: revisits keep the map's couplings, dropping the measurements "
+      "that would join two parts of the map (docs/treemap.md §1.9)");
+  Checked(solve_cmd, "--settle-steps", solve->settle_steps,
+          "treemap: with --filter-revisits, steps after which a landmark counts as settled",
+          CLI::NonNegativeNumber);
   Checked(solve_cmd, "--relinearize", solve->relinearize, "treemap: Gauss-Newton passes after the last step",
           CLI::NonNegativeNumber);
   Checked(solve_cmd, "--relinearize-threshold", solve->relinearize_threshold,

@@ -52,6 +52,8 @@ EngineOptions MakeEngineOptions(const SolveCommandOptions& o) {
   TreemapSolveOptions& t = options.treemap;
   t.driver.window = o.window;
   t.driver.sparsify = o.sparsify;
+  t.driver.filter_revisits = o.filter_revisits;
+  t.driver.settle_steps = o.settle_steps;
   t.driver.backend.storage =
       o.storage == "float" ? TreemapOptions::Storage::kFloat : TreemapOptions::Storage::kDouble;
   t.final_relinearizations = o.relinearize;
