@@ -208,16 +208,15 @@ std::string Run(const Options& o) {
   for (VariantResult& r : results) {
     if (def == nullptr || !(r.record["variant"] == "sparsified" || r.record["variant"] == "revisits"))
       continue;
-    VariantResult* sp = &r;
-    json loss = {{"landmarks_vs_default", ToJson(PointDifference(sp->landmarks, def->landmarks))},
-                 {"chi2_given_landmarks_increase", sp->chi2_given_landmarks - def->chi2_given_landmarks},
+    json loss = {{"landmarks_vs_default", ToJson(PointDifference(r.landmarks, def->landmarks))},
+                 {"chi2_given_landmarks_increase", r.chi2_given_landmarks - def->chi2_given_landmarks},
                  {"chi2_given_landmarks_relative_increase",
-                  (sp->chi2_given_landmarks - def->chi2_given_landmarks) / def->chi2_given_landmarks}};
+                  (r.chi2_given_landmarks - def->chi2_given_landmarks) / def->chi2_given_landmarks}};
     if (!in.true_landmarks.empty()) {
-      loss["landmark_rms_error_vs_truth_increase_m"] = PointDifference(sp->landmarks, in.true_landmarks).rms -
+      loss["landmark_rms_error_vs_truth_increase_m"] = PointDifference(r.landmarks, in.true_landmarks).rms -
                                                        PointDifference(def->landmarks, in.true_landmarks).rms;
     }
-    sp->record["accuracy"]["loss_vs_default"] = loss;
+    r.record["accuracy"]["loss_vs_default"] = loss;
   }
 
   // Every map against the converged optimum, in the posterior's metric (building_quality.h).

@@ -1,7 +1,7 @@
 #pragma once
 
 // The EKF baseline of the treemap papers' complexity table (docs/treemap.md §3c: "EKF n^2"; this
-// implementation: §3d): 2-D landmark SLAM with one Gaussian over the current pose and every landmark and
+// implementation: docs/treemap.md §3d): 2-D landmark SLAM with one Gaussian over the current pose and every landmark and
 // its full covariance. Old poses are marginalised by the prediction, so the state never holds them.
 // Models and conventions are those of every other engine (model/residuals.h); they, the cost and the
 // memory are stated at EkfSlam2D below. The nonlinear steps (Predict, Observe) only linearise and call the

@@ -2,7 +2,7 @@
 
 // What Olson's SGD reads and updates, and nothing else (docs/sgd.md §1.13): per pose its world
 // (x, y, theta), per constraint the two pose indices, the measurement and its information, oriented as SGD
-// applies them (a < b; one given with the higher index first is inverted, §1.3). The information is kept
+// applies them (a < b; one given with the higher index first is inverted, docs/sgd.md §1.3). The information is kept
 // once per distinct matrix in a table; a constraint holds a 4-byte index into it, and nothing while the
 // whole store has one matrix (the Manhattan world, M3500). So a constraint costs 32 bytes (36 with several
 // matrices) and a pose 24, against 128 and 64 in a Problem2D. SolveSgd (sgd/olson.h) runs on it
@@ -81,7 +81,7 @@ class SgdConstraintStore {
 
 // chi2 = sum e^T Omega e over the store's constraints as stored (g2o's error, model/residuals.h). Equal to
 // the source problem's chi2 when no constraint was inverted; an inverted one counts with its information
-// carried over to first order (§1.3).
+// carried over to first order (docs/sgd.md §1.3).
 double Chi2(const SgdConstraintStore& store);
 
 }  // namespace loopbench
