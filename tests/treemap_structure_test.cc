@@ -399,6 +399,46 @@ TEST(TreemapOptimizer, JoinsNoSettledLandmarkIntoALeafThatLacksIt) {
   EXPECT_EQ(leaves_coupling_the_pairs(true), 0);
 }
 
+// A later lap's landmark-only leaf over what an old leaf already holds is joined into it once the
+// landmarks are settled (a join that drops nothing is otherwise never weighed), and the estimate stays that
+// of every leaf added.
+TEST(TreemapOptimizer, AbsorbsASettledLeafThatAnotherLeafHolds) {
+  auto run = [](bool settle, int* copies, double* error) {
+    std::mt19937_64 rng(5);
+    Treemap t;
+    if (settle) {
+      for (int v = 10; v < 20; ++v) t.SetSettled(v);
+    }
+    std::vector<TreemapLeaf> added;
+    for (std::vector<int> vars : {std::vector<int>{10, 11, 12, 13},
+                                  {12, 13, 14, 15},
+                                  {14, 15, 16, 17},
+                                  {16, 17, 18, 19},
+                                  {18, 19, 10, 11},
+                                  {10, 11, 12, 13}}) {
+      added.push_back(RandomLeaf(vars, 6, rng));
+      t.AddLeaf(added.back());
+    }
+    t.Optimize();
+    *copies = 0;
+    for (int id : t.LeafIds()) {
+      std::vector<int> v = t.LeafVariables(id);
+      std::sort(v.begin(), v.end());
+      *copies += v == std::vector<int>{10, 11, 12, 13};
+    }
+    const Eigen::VectorXd x = t.Estimate(), dense = SolveMinimumNorm(added, 20);
+    *error = (x.segment(10, 10) - dense.segment(10, 10)).cwiseAbs().maxCoeff();
+  };
+  int copies = 0;
+  double error = 0.0;
+  run(false, &copies, &error);
+  EXPECT_EQ(copies, 2);
+  EXPECT_LT(error, 1e-9);
+  run(true, &copies, &error);
+  EXPECT_EQ(copies, 1);
+  EXPECT_LT(error, 1e-9);
+}
+
 TEST(TreemapCostModel, FitRecoversAKnownCubic) {
   TreemapCostModel truth;
   truth.c0 = 2e-6, truth.c1 = 1e-6, truth.c2 = 5e-8, truth.c3 = 2e-9;

@@ -171,6 +171,8 @@ class Treemap::Impl {
   void PlaceNewLeaf(int leaf_node);
   bool KlRun(int lca);
   bool Joinable(int a, int b) const;
+  bool Absorbs(int a, int b) const;
+  void AddHolders(int s, std::vector<int>* partners) const;
   std::vector<int> KeptVariables(int leaf_node) const;
   bool HeldByAnotherLeaf(const std::vector<int>& variables, int a, int b) const;
   bool KeepsSettledCouplings(int a, int b) const;

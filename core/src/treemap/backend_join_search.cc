@@ -16,7 +16,8 @@ constexpr double kEpsilon = 0.5e-9;
 }  // namespace
 
 // Two integrable leaves that share a variable, one of them holding a marginalisable one: a join that can
-// never drop anything would only cost the leaves their relinearisation.
+// never drop anything would only cost the leaves their relinearisation. With settled variables, also two
+// leaves of which one holds every variable of the other (Absorbs).
 bool Treemap::Impl::Joinable(int a, int b) const {
   if (!options_.join || a == b) return false;
   const Node& x = nodes_[a];
@@ -26,7 +27,7 @@ bool Treemap::Impl::Joinable(int a, int b) const {
     return std::any_of(n.leaf.variables.begin(), n.leaf.variables.end(),
                        [&](int v) { return marginalizable_[v] != 0; });
   };
-  if (!holds_marginalizable(x) && !holds_marginalizable(y)) return false;
+  if (!holds_marginalizable(x) && !holds_marginalizable(y) && !Absorbs(a, b)) return false;
   bool shared = false;
   for (const auto& [v, count] : x.passed) {
     if (PassedCount(y.passed, v) > 0) {
@@ -45,6 +46,34 @@ std::vector<int> Treemap::Impl::KeptVariables(int leaf_node) const {
   }
   std::sort(kept.begin(), kept.end());
   return kept;
+}
+
+// Whether one of two leaves keeps every variable the other keeps, once the tree has settled variables: their
+// join is no larger than the larger leaf, and no node's lists grow. Revisits that keep only what one old
+// leaf holds make such leaves, one a lap over the same landmarks, and a join that drops nothing is
+// otherwise never weighed (docs/treemap.md §1.9).
+bool Treemap::Impl::Absorbs(int a, int b) const {
+  if (settled_.empty()) return false;
+  std::vector<int> small = KeptVariables(a), large = KeptVariables(b);
+  if (small.size() > large.size()) std::swap(small, large);
+  return !small.empty() && std::includes(large.begin(), large.end(), small.begin(), small.end());
+}
+
+// The integrable leaves that keep every variable leaf s keeps, wherever they hang (with settled variables
+// only; JoinPartners).
+void Treemap::Impl::AddHolders(int s, std::vector<int>* partners) const {
+  if (settled_.empty()) return;
+  const std::vector<int> kept = KeptVariables(s);
+  if (kept.empty()) return;
+  const int rarest =
+      *std::min_element(kept.begin(), kept.end(), [&](int u, int v) { return total_[u] < total_[v]; });
+  for (int id : LeavesUsing(rarest)) {
+    const int d = leaf_node_[id];
+    if (d == s || std::find(partners->begin(), partners->end(), d) != partners->end()) continue;
+    const std::vector<int> held = KeptVariables(d);
+    if (std::includes(held.begin(), held.end(), kept.begin(), kept.end()) && Joinable(s, d))
+      partners->push_back(d);
+  }
 }
 
 // Whether an integrable leaf other than a and b holds every one of `variables` (sorted, not empty).
@@ -112,7 +141,8 @@ double Treemap::Impl::WorstCostWith(int node, double worst, int top) const {
 
 // The leaves, outside the subtree that holds leaf s below their common ancestor, that share a passed
 // variable with s: for each variable, one leaf reached from its elimination node through children that
-// pass it. Those are the leaves holding s's landmarks and its odometry neighbours.
+// pass it. Those are the leaves holding s's landmarks and its odometry neighbours. With settled variables,
+// also every leaf that keeps all s keeps (AddHolders).
 std::vector<int> Treemap::Impl::JoinPartners(int s) const {
   std::vector<int> partners;
   for (const auto& entry : nodes_[s].passed) {
@@ -132,6 +162,7 @@ std::vector<int> Treemap::Impl::JoinPartners(int s) const {
       partners.push_back(d);
     }
   }
+  AddHolders(s, &partners);
   return partners;
 }
 
