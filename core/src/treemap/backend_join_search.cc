@@ -59,6 +59,23 @@ bool Treemap::Impl::Absorbs(int a, int b) const {
   return !small.empty() && std::includes(large.begin(), large.end(), small.begin(), small.end());
 }
 
+// The integrable leaves that keep every variable leaf s keeps, wherever they hang (with settled variables
+// only; JoinPartners).
+void Treemap::Impl::AddHolders(int s, std::vector<int>* partners) const {
+  if (settled_.empty()) return;
+  const std::vector<int> kept = KeptVariables(s);
+  if (kept.empty()) return;
+  const int rarest =
+      *std::min_element(kept.begin(), kept.end(), [&](int u, int v) { return total_[u] < total_[v]; });
+  for (int id : LeavesUsing(rarest)) {
+    const int d = leaf_node_[id];
+    if (d == s || std::find(partners->begin(), partners->end(), d) != partners->end()) continue;
+    const std::vector<int> held = KeptVariables(d);
+    if (std::includes(held.begin(), held.end(), kept.begin(), kept.end()) && Joinable(s, d))
+      partners->push_back(d);
+  }
+}
+
 // Whether an integrable leaf other than a and b holds every one of `variables` (sorted, not empty).
 bool Treemap::Impl::HeldByAnotherLeaf(const std::vector<int>& variables, int a, int b) const {
   for (int id : LeavesUsing(variables.front())) {
@@ -124,7 +141,8 @@ double Treemap::Impl::WorstCostWith(int node, double worst, int top) const {
 
 // The leaves, outside the subtree that holds leaf s below their common ancestor, that share a passed
 // variable with s: for each variable, one leaf reached from its elimination node through children that
-// pass it. Those are the leaves holding s's landmarks and its odometry neighbours.
+// pass it. Those are the leaves holding s's landmarks and its odometry neighbours. With settled variables,
+// also every leaf that keeps all s keeps (AddHolders).
 std::vector<int> Treemap::Impl::JoinPartners(int s) const {
   std::vector<int> partners;
   for (const auto& entry : nodes_[s].passed) {
@@ -144,6 +162,7 @@ std::vector<int> Treemap::Impl::JoinPartners(int s) const {
       partners.push_back(d);
     }
   }
+  AddHolders(s, &partners);
   return partners;
 }
 
