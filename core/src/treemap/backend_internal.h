@@ -172,6 +172,7 @@ class Treemap::Impl {
   bool KlRun(int lca);
   bool Joinable(int a, int b) const;
   bool Absorbs(int a, int b) const;
+  std::vector<int> Holders(const std::vector<int>& variables) const;
   void AddHolders(int s, std::vector<int>* partners) const;
   std::vector<int> KeptVariables(int leaf_node) const;
   bool HeldByAnotherLeaf(const std::vector<int>& variables, int a, int b) const;

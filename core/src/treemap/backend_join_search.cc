@@ -59,30 +59,36 @@ bool Treemap::Impl::Absorbs(int a, int b) const {
   return !small.empty() && std::includes(large.begin(), large.end(), small.begin(), small.end());
 }
 
-// The integrable leaves that keep every variable leaf s keeps, wherever they hang (with settled variables
-// only; JoinPartners).
+// The integrable leaves that keep every one of `variables` (sorted, not empty), in increasing leaf id order.
+std::vector<int> Treemap::Impl::Holders(const std::vector<int>& variables) const {
+  const int rarest = *std::min_element(variables.begin(), variables.end(),
+                                       [&](int u, int v) { return total_[u] < total_[v]; });
+  std::vector<int> holders;
+  for (int id : LeavesUsing(rarest)) {
+    const int node = leaf_node_[id];
+    if (!nodes_[node].integrable) continue;
+    const std::vector<int> held = KeptVariables(node);
+    if (std::includes(held.begin(), held.end(), variables.begin(), variables.end())) holders.push_back(node);
+  }
+  return holders;
+}
+
+// The leaves s may join that keep every variable s keeps, wherever they hang (with settled variables only;
+// JoinPartners).
 void Treemap::Impl::AddHolders(int s, std::vector<int>* partners) const {
   if (settled_.empty()) return;
   const std::vector<int> kept = KeptVariables(s);
   if (kept.empty()) return;
-  const int rarest =
-      *std::min_element(kept.begin(), kept.end(), [&](int u, int v) { return total_[u] < total_[v]; });
-  for (int id : LeavesUsing(rarest)) {
-    const int d = leaf_node_[id];
+  for (int d : Holders(kept)) {
     if (d == s || std::find(partners->begin(), partners->end(), d) != partners->end()) continue;
-    const std::vector<int> held = KeptVariables(d);
-    if (std::includes(held.begin(), held.end(), kept.begin(), kept.end()) && Joinable(s, d))
-      partners->push_back(d);
+    if (Joinable(s, d)) partners->push_back(d);
   }
 }
 
 // Whether an integrable leaf other than a and b holds every one of `variables` (sorted, not empty).
 bool Treemap::Impl::HeldByAnotherLeaf(const std::vector<int>& variables, int a, int b) const {
-  for (int id : LeavesUsing(variables.front())) {
-    const int node = leaf_node_[id];
-    if (node == a || node == b || !nodes_[node].integrable) continue;
-    const std::vector<int> held = KeptVariables(node);
-    if (std::includes(held.begin(), held.end(), variables.begin(), variables.end())) return true;
+  for (int node : Holders(variables)) {
+    if (node != a && node != b) return true;
   }
   return false;
 }
